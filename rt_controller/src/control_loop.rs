@@ -33,11 +33,9 @@ pub fn run(
     let mut follower = EpisodeFollower::new(p, &ctx.stop, peer_timeout, startup)?;
 
     let mut law = JointHold::default();
-    let limits = model.limits();
-    let mut safety = SafetyLayer::new(SafetyLimits::from_drives(
-        limits.effort.into(),
-        limits.velocity.into(),
-    ));
+    // Stop damping bounded by the inertia of the zero posture, where the stretched arm's
+    // inertia about the base axis is least.
+    let mut safety = SafetyLayer::new(SafetyLimits::from_model(model, &JointVector::zeros()));
     let mut state_hop = LatencyHistogram::new("state->controller");
     let mut compute = LatencyHistogram::new("controller compute");
     // Time between consecutive states: the loop's period as the robot side drives it.

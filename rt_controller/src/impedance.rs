@@ -1,6 +1,6 @@
 //! Task-space impedance control with gravity compensation and a null-space posture term.
 //!
-//! `tau = J^T (K e + Ki int(e) - D (v - v_ref)) + g(q) + N (Kn (q_n - q) - Dn qd)`: a
+//! `tau = J^T (K e + Ki int(e) - D (v - v_ref) + f_ff) + g(q) + N (Kn (q_n - q) - Dn qd)`: a
 //! spring-damper pulls the tool frame to its target pose, a bounded integral of the position
 //! error removes what the model does not know (joint friction, the tool's exact mass), gravity
 //! is compensated from the model, and the one
@@ -8,6 +8,11 @@
 //! projector `N = I - J^T (J J^T)^-1 J`, so it never fights the task. Stiffness is what a
 //! contact task needs: compliant enough to touch a bolt head without hurting anyone, stiff
 //! enough to hold the socket within a millimetre. Fixed-size, allocation-free.
+//!
+//! The translational gains are per axis of the *target* frame (the tool frame where it should
+//! be), so a primitive can be stiff along the tool axis and soft across it (Disassemble's
+//! feed) or the other way round (Insert's force-limited descent), and `f_ff` adds a force
+//! feed-forward along any direction.
 
 use nalgebra::{Isometry3, SMatrix, UnitQuaternion, Vector3, Vector6};
 
@@ -16,18 +21,21 @@ use crate::model::{JointVector, LinkPoses, RobotModel};
 /// Gains of the law.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ImpedanceGains {
-    /// Translational stiffness, N/m.
-    pub k_pos: f64,
-    /// Translational damping, N s/m.
-    pub d_pos: f64,
-    /// Integral gain on the position error, N/(m s).
-    pub ki_pos: f64,
-    /// Largest force the integral may contribute, N (anti-windup).
+    /// Translational stiffness along the target frame's x, y, z axes, N/m.
+    pub k_pos: [f64; 3],
+    /// Translational damping along the same axes, N s/m.
+    pub d_pos: [f64; 3],
+    /// Integral gain on the position error along the same axes, N/(m s); zero on an axis
+    /// that is force-controlled.
+    pub ki_pos: [f64; 3],
+    /// Largest force the integral may contribute per axis, N (anti-windup).
     pub integral_force_max: f64,
-    /// Rotational stiffness, Nm/rad.
-    pub k_rot: f64,
-    /// Rotational damping, Nm s/rad.
-    pub d_rot: f64,
+    /// Rotational stiffness about the target frame's x, y, z axes, Nm/rad.
+    pub k_rot: [f64; 3],
+    /// Rotational damping about the same axes, Nm s/rad. (At 1 kHz a damper `d` on an
+    /// inertia `I` is stable only while `d * dt / I < 2`: about the tool axis only the last
+    /// joint moves, its drive's rotor inertia included.)
+    pub d_rot: [f64; 3],
     /// Null-space posture stiffness, Nm/rad.
     pub k_null: f64,
     /// Null-space damping, Nm s/rad.
@@ -37,12 +45,12 @@ pub struct ImpedanceGains {
 impl Default for ImpedanceGains {
     fn default() -> Self {
         Self {
-            k_pos: 2000.0,
-            d_pos: 90.0,
-            ki_pos: 8000.0,
+            k_pos: [2000.0; 3],
+            d_pos: [90.0; 3],
+            ki_pos: [8000.0; 3],
             integral_force_max: 10.0,
-            k_rot: 80.0,
-            d_rot: 6.0,
+            k_rot: [80.0; 3],
+            d_rot: [6.0; 3],
             k_null: 8.0,
             d_null: 1.5,
         }
@@ -56,6 +64,26 @@ pub struct TaskTarget {
     pub pose: Isometry3<f64>,
     /// How fast it should move there (feed-forward for the damper), m/s and rad/s.
     pub velocity: Vector6<f64>,
+    /// Force the tool should exert beyond the spring, N, base frame (zero for pure motion).
+    pub force: Vector3<f64>,
+}
+
+impl Default for TaskTarget {
+    /// Standing still at the base origin.
+    fn default() -> Self {
+        Self::hold(Isometry3::identity())
+    }
+}
+
+impl TaskTarget {
+    /// Standing still at `pose`.
+    pub fn hold(pose: Isometry3<f64>) -> Self {
+        Self {
+            pose,
+            velocity: Vector6::zeros(),
+            force: Vector3::zeros(),
+        }
+    }
 }
 
 /// The law with its gains, posture and integral state.
@@ -65,7 +93,7 @@ pub struct CartesianImpedance {
     pub gains: ImpedanceGains,
     /// Posture the redundancy is pulled towards.
     pub posture: JointVector,
-    /// Integral of the position error, m s.
+    /// Integral of the position error along the target frame's axes, m s.
     integral: Vector3<f64>,
 }
 
@@ -104,17 +132,33 @@ impl CartesianImpedance {
         let g = self.gains;
         let jac = model.jacobian(poses);
         let twist = jac * qd;
-        let e_pos = target.pose.translation.vector - poses.tip.translation.vector;
+        let frame = target.pose.rotation;
+        // Position error and velocity error in the target frame's axes.
+        let e_pos = frame.inverse_transform_vector(
+            &(target.pose.translation.vector - poses.tip.translation.vector),
+        );
         let e_rot = rotation_error(&target.pose.rotation, &poses.tip.rotation);
-        if g.ki_pos > 0.0 {
-            let bound = g.integral_force_max / g.ki_pos;
-            self.integral = (self.integral + e_pos * dt).map(|v| v.clamp(-bound, bound));
-        }
         let v_err = twist - target.velocity;
+        let v_lin = frame.inverse_transform_vector(&v_err.fixed_rows::<3>(0).into_owned());
+        let mut f_local = Vector3::zeros();
+        for i in 0..3 {
+            if g.ki_pos[i] > 0.0 {
+                let bound = g.integral_force_max / g.ki_pos[i];
+                self.integral[i] = (self.integral[i] + e_pos[i] * dt).clamp(-bound, bound);
+            } else {
+                self.integral[i] = 0.0;
+            }
+            f_local[i] =
+                g.k_pos[i] * e_pos[i] + g.ki_pos[i] * self.integral[i] - g.d_pos[i] * v_lin[i];
+        }
+        let force = frame * f_local + target.force;
+        let e_rot = frame.inverse_transform_vector(&e_rot);
+        let w_err = frame.inverse_transform_vector(&v_err.fixed_rows::<3>(3).into_owned());
+        let torque = frame * Vector3::from_fn(|i, _| g.k_rot[i] * e_rot[i] - g.d_rot[i] * w_err[i]);
         let mut wrench = Vector6::zeros();
         for i in 0..3 {
-            wrench[i] = g.k_pos * e_pos[i] + g.ki_pos * self.integral[i] - g.d_pos * v_err[i];
-            wrench[i + 3] = g.k_rot * e_rot[i] - g.d_rot * v_err[i + 3];
+            wrench[i] = force[i];
+            wrench[i + 3] = torque[i];
         }
         let task = jac.transpose() * wrench;
         let posture = (self.posture - q) * g.k_null - qd * g.d_null;

@@ -5,5 +5,6 @@ pub mod control_loop;
 pub mod impedance;
 pub mod joint_hold;
 pub mod model;
+pub mod primitives;
 pub mod safety;
 pub mod trajectory;

@@ -55,7 +55,26 @@ impl SafetyLimits {
             workspace: [[-1.0, 1.0], [-1.0, 1.0], [-0.2, 1.5]],
         }
     }
+
+    /// Limits from the drive data of `model`, with each joint's stop damping also bounded by
+    /// its inertia at `q` (the diagonal of the mass matrix): a damper `d` on an inertia `I`
+    /// applied once per tick `dt` is stable only while `d dt / I < 2`, and the distal joints
+    /// of an arm carry very little inertia (the last one mostly the tool's roll). Half the
+    /// velocity is taken out per tick at most.
+    pub fn from_model(model: &crate::model::RobotModel, q: &crate::model::JointVector) -> Self {
+        let l = model.limits();
+        let mut limits = Self::from_drives(l.effort.into(), l.velocity.into());
+        let m = model.mass_matrix(&model.link_poses(q));
+        for j in 0..NUM_JOINTS {
+            let bound = 0.5 * m[(j, j)] / TICK_S;
+            limits.stop_damping[j] = limits.stop_damping[j].min(bound);
+        }
+        limits
+    }
 }
+
+/// The tick the stop damping is designed for, s.
+const TICK_S: f64 = 1e-3;
 
 /// Why the layer stopped the arm (latched until reset).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -10,7 +10,7 @@
 
 use std::f64::consts::PI;
 
-use nalgebra::{Isometry3, Translation3, Vector6};
+use nalgebra::{Isometry3, Translation3, Vector3, Vector6};
 use splines::{Interpolation, Key, Spline};
 
 use crate::impedance::{TaskTarget, rotation_error};
@@ -40,6 +40,10 @@ impl Default for MotionLimits {
 }
 
 /// A timed straight-line motion between two tool poses.
+///
+/// The timing spline is built once on the normalised time `t / duration`; [`Self::retarget`]
+/// reuses it, so a primitive that owns a trajectory starts new motions in the 1 kHz loop
+/// without allocating.
 #[derive(Debug, Clone)]
 pub struct CartesianTrajectory {
     start: Isometry3<f64>,
@@ -54,10 +58,31 @@ fn cosine_duration(distance: f64, v_max: f64, a_max: f64) -> f64 {
 
 impl CartesianTrajectory {
     /// The motion from `start` to `end` as fast as `limits` allow (at least 10 ms).
+    /// Allocates the timing spline's two keys.
     pub fn new(start: Isometry3<f64>, end: Isometry3<f64>, limits: &MotionLimits) -> Self {
+        let mut traj = Self {
+            start,
+            end,
+            duration: 0.01,
+            profile: Spline::from_vec(vec![
+                Key::new(0.0, 0.0, Interpolation::Cosine),
+                Key::new(1.0, 1.0, Interpolation::Cosine),
+            ]),
+        };
+        traj.retarget(start, end, limits);
+        traj
+    }
+
+    /// A motion that stays at `pose`.
+    pub fn still(pose: Isometry3<f64>) -> Self {
+        Self::new(pose, pose, &MotionLimits::default())
+    }
+
+    /// Makes this the motion from `start` to `end` under `limits`, without allocating.
+    pub fn retarget(&mut self, start: Isometry3<f64>, end: Isometry3<f64>, limits: &MotionLimits) {
         let distance = (end.translation.vector - start.translation.vector).norm();
         let angle = rotation_error(&end.rotation, &start.rotation).norm();
-        let duration =
+        self.duration =
             cosine_duration(distance, limits.linear_velocity, limits.linear_acceleration)
                 .max(cosine_duration(
                     angle,
@@ -65,16 +90,13 @@ impl CartesianTrajectory {
                     limits.angular_acceleration,
                 ))
                 .max(0.01);
-        let profile = Spline::from_vec(vec![
-            Key::new(0.0, 0.0, Interpolation::Cosine),
-            Key::new(duration, 1.0, Interpolation::Cosine),
-        ]);
-        Self {
-            start,
-            end,
-            duration,
-            profile,
-        }
+        self.start = start;
+        self.end = end;
+    }
+
+    /// Where the motion ends.
+    pub fn end(&self) -> Isometry3<f64> {
+        self.end
     }
 
     /// Total time, s.
@@ -88,7 +110,9 @@ impl CartesianTrajectory {
         } else if t >= self.duration {
             1.0
         } else {
-            self.profile.clamped_sample(t).unwrap_or(1.0)
+            self.profile
+                .clamped_sample(t / self.duration)
+                .unwrap_or(1.0)
         }
     }
 
@@ -109,6 +133,7 @@ impl CartesianTrajectory {
         TaskTarget {
             pose: Isometry3::from_parts(Translation3::from(position), rotation),
             velocity,
+            force: Vector3::zeros(),
         }
     }
 }

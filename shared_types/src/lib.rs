@@ -20,6 +20,7 @@ mod camera;
 mod control;
 mod header;
 mod primitive;
+pub mod primitive_params;
 mod robot;
 mod truth;
 

@@ -46,6 +46,8 @@ wire_enum! {
         ObstacleNotCleared = 9,
         /// The alignment residual stayed above the engagement tolerance.
         ResidualTooLarge = 10,
+        /// The wrist camera did not see the target bolt.
+        TargetNotSeen = 11,
     }
 }
 
@@ -110,7 +112,7 @@ pub struct PrimitiveResult {
     pub goal_id: u64,
     /// Ticks from start to end.
     pub ticks_taken: u64,
-    /// Largest spindle torque commanded while it ran, Nm.
+    /// Largest spindle torque measured while it ran, Nm.
     pub max_spindle_torque: f64,
     /// A [`PrimitiveKind`] as `u32`.
     pub kind: u32,

@@ -158,6 +158,7 @@ impl Arm {
         base_pose: DPose3,
         q0: &[f64; NUM_JOINTS],
         payload: &Payload,
+        armature: &[f64; NUM_JOINTS],
         world: &mut PhysicsWorld,
     ) -> Result<Self, ArmBuildError> {
         for (j, q) in model.joints.iter().zip(q0) {
@@ -212,6 +213,13 @@ impl Arm {
                     ),
                 );
             }
+            // The drive's reflected rotor inertia, as a massless rotor on the joint axis
+            // (axial `a`, half of it across, so the tensor stays physical).
+            let a = armature[i].max(0.0);
+            let n = j.axis.normalize();
+            let rotor = DMat3::from_diagonal(DVec3::splat(0.5 * a))
+                + 0.5 * a * DMat3::from_cols(n * n.x, n * n.y, n * n.z);
+            mp.2 += rotor;
             let body = world.insert_body(
                 RigidBodyBuilder::dynamic()
                     .pose(to_pose(pose))

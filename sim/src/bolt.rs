@@ -247,14 +247,19 @@ impl Bolt {
                     self.contact = SocketContact::Free;
                     return SocketLoad::NONE;
                 }
-                // Lateral: free play, then the compliance spring, then a stiff wall.
+                // Lateral: free play, then the compliance spring, then a stiff wall, both
+                // damped against outward motion (a penalty wall without damping returns
+                // every impact's energy and rattles).
                 let mut f_lat = 0.0;
+                let v_out = s.tip_velocity.dot(outward);
                 if e > tool.socket_clearance_m {
                     f_lat += tool.compliance_stiffness_n_per_m
                         * (e - tool.socket_clearance_m).min(tool.compliance_m);
                 }
                 if e > lateral_limit {
-                    f_lat += tool.contact_stiffness_n_per_m * (e - lateral_limit);
+                    f_lat += tool.contact_stiffness_n_per_m * (e - lateral_limit)
+                        + tool.contact_damping_n_s_per_m * v_out;
+                    f_lat = f_lat.max(0.0);
                 }
                 if f_lat > 2.0 * tool.camout_force_n {
                     // Levered off sideways.

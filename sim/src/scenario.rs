@@ -98,6 +98,17 @@ pub struct ArmSpec {
     /// Rapier solver iterations per step (1-2 track as well as 4 and cost less).
     #[serde(default = "default_iterations")]
     pub solver_iterations: usize,
+    /// Reflected rotor inertia of each joint's drive (motor rotor times the gear ratio
+    /// squared), kg m^2. URDF has no field for it, yet in a geared arm it dominates the
+    /// distal joints: without it the last joint carries only the tool's roll inertia (about
+    /// 0.002 kg m^2), and a nutrunner's reaction torque would snap it. Default 0.1 per joint,
+    /// the usual figure for a 7 kg-payload arm's harmonic drives.
+    #[serde(default = "default_armature")]
+    pub armature_kgm2: [f64; 7],
+}
+
+fn default_armature() -> [f64; 7] {
+    [0.1; 7]
 }
 
 fn default_flange() -> String {
@@ -323,6 +334,9 @@ impl Scenario {
         };
         positive("episode", "duration_s", self.episode.duration_s)?;
         positive("episode", "camera_rate_hz", self.episode.camera_rate_hz)?;
+        for a in self.arm.armature_kgm2 {
+            non_negative("arm", "armature_kgm2", a)?;
+        }
         if !(1..=16).contains(&self.arm.solver_iterations) {
             return Err(bad(
                 "arm",

@@ -176,6 +176,7 @@ impl World {
             base,
             &scenario.arm.initial_q,
             &tool.payload(),
+            &scenario.arm.armature_kgm2,
             &mut phys,
         )
         .map_err(|source| WorldBuildError::Arm {

@@ -64,3 +64,4 @@ pub fn unit(i: usize) -> JointVector {
 pub fn max_abs<I: IntoIterator<Item = f64>>(values: I) -> f64 {
     values.into_iter().fold(0.0, |m, v| m.max(v.abs()))
 }
+pub mod sim_episode;

@@ -1,0 +1,125 @@
+//! `Mate`: align the tool axis with the bolt from perception's bolt-offset estimate, closed
+//! loop, until the residual is below the tolerance.
+//!
+//! A look-then-move loop, as a camera at 30 Hz allows: phase 0 waits for a belief about a
+//! frame taken after the tool came to rest; its bolt offset (tool frame, at the tick of the
+//! frame) places the head in the base frame through the tool pose of that tick; if the
+//! lateral residual is within the tolerance the primitive succeeds, otherwise phase 1 moves
+//! the tool to hover above the head as seen and settles, and the loop looks again. Fails with
+//! `TargetNotSeen` when several fresh beliefs in a row found no bolt, and with
+//! `ResidualTooLarge` when `max_corrections` moves did not bring the residual down.
+
+use nalgebra::{Isometry3, Point3, Vector3};
+use shared_types::primitive_params::MateParams;
+use shared_types::{PrimitiveOutcome, belief_flags};
+
+use super::motion::Motion;
+use super::{Action, Dwell, Progress, Tick, pose_above, z_axis};
+use crate::impedance::TaskTarget;
+use crate::trajectory::MotionLimits;
+
+/// Fresh beliefs without a bolt that end the primitive.
+const MAX_UNSEEN: u32 = 3;
+/// Position error and speed below which the tool is at rest for a look, m and m/s.
+const REST_ERROR: f64 = 0.0002;
+const REST_SPEED: f64 = 0.002;
+/// Ticks at rest before looking.
+const SETTLE_TICKS: u32 = 60;
+
+/// Slow, short moves: the correction is millimetres.
+fn limits() -> MotionLimits {
+    MotionLimits {
+        linear_velocity: 0.05,
+        linear_acceleration: 0.5,
+        ..MotionLimits::default()
+    }
+}
+
+/// The Mate controller.
+#[derive(Debug, Clone, Default)]
+pub struct Mate {
+    params: Option<MateParams>,
+    up: Vector3<f64>,
+    motion: Motion,
+    hold: Option<TaskTarget>,
+    phase: u32,
+    look_after: u64,
+    corrections: u32,
+    unseen: u32,
+    settled: Dwell,
+    residual: f64,
+}
+
+impl Mate {
+    /// Starts from where the tool is; `bolt` gives the bolt axis (its pose is only coarse).
+    pub fn start(&mut self, t: &Tick, bolt: &Isometry3<f64>, params: MateParams) {
+        self.params = Some(params);
+        self.up = z_axis(bolt);
+        self.hold = Some(TaskTarget::hold(t.tool));
+        self.phase = 1;
+        self.motion.start(t.tick, t.tool, &[], limits());
+        self.corrections = 0;
+        self.unseen = 0;
+        self.settled.reset();
+        self.residual = f64::INFINITY;
+    }
+
+    /// The lateral residual of the last look, m (infinite before the first).
+    pub fn residual(&self) -> f64 {
+        self.residual
+    }
+
+    /// One tick.
+    pub fn step(&mut self, t: &Tick) -> (Action, Progress) {
+        let Some(p) = self.params else {
+            let action = Action::hold(TaskTarget::hold(t.tool));
+            return (action, Progress::Done(PrimitiveOutcome::InvalidGoal));
+        };
+        let target = if self.phase == 1 {
+            self.motion.sample(t.tick)
+        } else {
+            self.hold.unwrap_or(TaskTarget::hold(t.tool))
+        };
+        let action = Action::hold(target);
+        let fraction = 1.0 - 1.0 / (2.0 + self.corrections as f64);
+        let running = |phase| Progress::Running { fraction, phase };
+        if self.phase == 1 {
+            let error = (target.pose.translation.vector - t.position()).norm();
+            let rest = self.motion.finished(t.tick) && error < REST_ERROR && t.speed() < REST_SPEED;
+            if self.settled.hold(rest, SETTLE_TICKS) {
+                self.phase = 0;
+                self.hold = Some(target);
+                self.look_after = t.tick;
+            }
+            return (action, running(1));
+        }
+        let Some((belief, tool_then)) = t.belief_since(self.look_after) else {
+            return (action, running(0));
+        };
+        self.look_after = belief.header.tick + 1;
+        if belief.flags & belief_flags::NO_BOLT != 0 {
+            self.unseen += 1;
+            if self.unseen >= MAX_UNSEEN {
+                return (action, Progress::Done(PrimitiveOutcome::TargetNotSeen));
+            }
+            return (action, running(0));
+        }
+        self.unseen = 0;
+        let offset = Vector3::from(belief.bolt_offset);
+        self.residual = offset.x.hypot(offset.y);
+        if self.residual <= p.tolerance_m {
+            return (action, Progress::Done(PrimitiveOutcome::Succeeded));
+        }
+        if self.corrections as f64 >= p.max_corrections {
+            return (action, Progress::Done(PrimitiveOutcome::ResidualTooLarge));
+        }
+        self.corrections += 1;
+        let head = Point3::from(tool_then.transform_point(&Point3::from(offset)));
+        let hover = pose_above(&head, &self.up, p.hover_m, &t.tool.rotation);
+        let from = self.hold.map_or(t.tool, |h| h.pose);
+        self.motion.start(t.tick, from, &[hover], limits());
+        self.settled.reset();
+        self.phase = 1;
+        (action, running(1))
+    }
+}

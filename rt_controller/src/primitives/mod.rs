@@ -1,0 +1,192 @@
+//! The paper's five primitive controllers, as goals the 1 kHz loop executes.
+//!
+//! A primitive is a small state machine over what the robot measures (joint state, flange
+//! force/torque, spindle angle and torque) and what perception believes (bolt offset,
+//! obstacles). Each tick it answers with an [`Action`]: a task-space target with the gains to
+//! track it, a spindle request, and the safety duty the command runs under; and with its
+//! [`Progress`], which ends in a [`PrimitiveOutcome`]. The [`runner::PrimitiveRunner`] owns one
+//! preallocated instance of each, starts them from goals, enforces the goal's timeout, and
+//! holds the pose between goals, so nothing in the loop allocates.
+//!
+//! Frames: poses are of the tool frame (`tool_tip`: origin at the socket mouth, z along the
+//! spindle, out of the socket) in the robot base frame. A bolt pose (the goal's `target`) has
+//! its origin at the head-top centre and z along the bolt axis, out of the hole: the tool
+//! points along minus that axis when it works on the bolt.
+
+pub mod approach;
+pub mod disassemble;
+pub mod insert;
+pub mod mate;
+pub mod motion;
+pub mod push;
+pub mod runner;
+
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3, Vector6};
+use shared_types::{PredicateBelief, PrimitiveOutcome, RobotState, SpindleMode};
+
+use crate::impedance::{ImpedanceGains, TaskTarget};
+use crate::safety::SpindleDuty;
+
+/// Ticks of tool poses kept, to place a belief taken a while ago (perception answers within
+/// one camera period, 33 ticks, in lock-step; more in real time).
+pub const POSE_HISTORY: usize = 256;
+
+/// The tool poses of the last [`POSE_HISTORY`] ticks, by tick.
+#[derive(Debug, Clone)]
+pub struct PoseHistory {
+    ticks: [u64; POSE_HISTORY],
+    poses: [Isometry3<f64>; POSE_HISTORY],
+    len: usize,
+}
+
+impl Default for PoseHistory {
+    fn default() -> Self {
+        Self {
+            ticks: [u64::MAX; POSE_HISTORY],
+            poses: [Isometry3::identity(); POSE_HISTORY],
+            len: 0,
+        }
+    }
+}
+
+impl PoseHistory {
+    /// Records the tool pose measured at `tick`.
+    pub fn push(&mut self, tick: u64, pose: Isometry3<f64>) {
+        let i = (tick % POSE_HISTORY as u64) as usize;
+        self.ticks[i] = tick;
+        self.poses[i] = pose;
+        self.len = (self.len + 1).min(POSE_HISTORY);
+    }
+
+    /// The tool pose at `tick`, if it is still remembered.
+    pub fn at(&self, tick: u64) -> Option<Isometry3<f64>> {
+        let i = (tick % POSE_HISTORY as u64) as usize;
+        (self.ticks[i] == tick).then_some(self.poses[i])
+    }
+}
+
+/// What a primitive sees on one tick.
+#[derive(Debug, Clone, Copy)]
+pub struct Tick<'a> {
+    /// The tick being answered.
+    pub tick: u64,
+    /// Tick length, s.
+    pub dt: f64,
+    /// The measured state.
+    pub state: &'a RobotState,
+    /// Tool pose from the measured joints, base frame.
+    pub tool: Isometry3<f64>,
+    /// Tool twist (linear, angular) from the measured joint velocities, base frame.
+    pub tool_velocity: Vector6<f64>,
+    /// The newest belief perception has published, if any (it may be about an older tick).
+    pub belief: Option<&'a PredicateBelief>,
+    /// Tool poses of recent ticks, to place that belief.
+    pub history: &'a PoseHistory,
+}
+
+impl Tick<'_> {
+    /// Tool origin, base frame.
+    pub fn position(&self) -> Vector3<f64> {
+        self.tool.translation.vector
+    }
+
+    /// Tool linear speed, m/s.
+    pub fn speed(&self) -> f64 {
+        self.tool_velocity.fixed_rows::<3>(0).norm()
+    }
+
+    /// The newest belief about a tick at or after `tick`, with the tool pose it was taken
+    /// from: `None` until perception has looked again.
+    pub fn belief_since(&self, tick: u64) -> Option<(&PredicateBelief, Isometry3<f64>)> {
+        let b = self.belief?;
+        if b.header.tick < tick {
+            return None;
+        }
+        Some((b, self.history.at(b.header.tick)?))
+    }
+}
+
+/// What a primitive asks of the loop this tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Action {
+    /// Where the tool should be.
+    pub target: TaskTarget,
+    /// The impedance to get it there with.
+    pub gains: ImpedanceGains,
+    /// The spindle's mode.
+    pub spindle_mode: SpindleMode,
+    /// The spindle's setpoint, in the mode's unit.
+    pub spindle_setpoint: f64,
+    /// The safety duty the command runs under.
+    pub duty: SpindleDuty,
+}
+
+impl Action {
+    /// Holding `target` with the default gains, spindle off.
+    pub fn hold(target: TaskTarget) -> Self {
+        Self {
+            target,
+            gains: ImpedanceGains::default(),
+            spindle_mode: SpindleMode::Off,
+            spindle_setpoint: 0.0,
+            duty: SpindleDuty::Normal,
+        }
+    }
+}
+
+/// How a primitive is doing after this tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Progress {
+    /// Still working: fraction done (0..1, as the primitive understands it) and its phase.
+    Running {
+        /// Fraction done.
+        fraction: f64,
+        /// Primitive-specific phase number (documented with each primitive).
+        phase: u32,
+    },
+    /// Finished with this outcome.
+    Done(PrimitiveOutcome),
+}
+
+/// Unit z axis of a pose (the tool axis of a tool pose, the bolt axis of a bolt pose).
+pub fn z_axis(pose: &Isometry3<f64>) -> Vector3<f64> {
+    pose.rotation * Vector3::z()
+}
+
+/// The tool pose `height` above `head` on the bolt axis `up`, pointing down the axis, turned
+/// from `current` by the smallest rotation that does so (the spindle's roll is kept).
+pub fn pose_above(
+    head: &Point3<f64>,
+    up: &Vector3<f64>,
+    height: f64,
+    current: &UnitQuaternion<f64>,
+) -> Isometry3<f64> {
+    let now = current * Vector3::z();
+    let turn = UnitQuaternion::rotation_between(&now, &(-up)).unwrap_or_else(|| {
+        // Pointing exactly the wrong way: turn half a revolution about the tool x axis.
+        UnitQuaternion::from_axis_angle(&(current * Vector3::x_axis()), std::f64::consts::PI)
+    });
+    Isometry3::from_parts(
+        Translation3::from(head.coords + up * height),
+        turn * current,
+    )
+}
+
+/// Counts consecutive ticks on which a condition holds, for "settled for 50 ms" checks.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Dwell {
+    ticks: u32,
+}
+
+impl Dwell {
+    /// Feeds this tick's condition; true once it has held for `needed` ticks in a row.
+    pub fn hold(&mut self, condition: bool, needed: u32) -> bool {
+        self.ticks = if condition { self.ticks + 1 } else { 0 };
+        self.ticks >= needed
+    }
+
+    /// Starts counting afresh.
+    pub fn reset(&mut self) {
+        self.ticks = 0;
+    }
+}

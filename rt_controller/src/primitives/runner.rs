@@ -1,0 +1,292 @@
+//! Runs primitive goals in the 1 kHz loop: starts them, steps the active one, enforces its
+//! timeout, reports feedback and the result, and holds the pose between goals.
+//!
+//! One preallocated instance of each primitive lives here, so starting a goal allocates
+//! nothing. A new goal preempts the running one (which ends `Preempted`); a goal with an
+//! unknown kind or a bad parameter ends `InvalidGoal` at once and the running one goes on.
+//! After a success the last action's target and gains are held (so a seated socket stays
+//! pressed on its bolt); after a failure the tool is held where it is.
+
+use shared_types::primitive_params::{
+    ApproachParams, DisassembleParams, InsertParams, MateParams, ParamError, PushParams,
+};
+use shared_types::{
+    Header, JointCommand, PrimitiveFeedback, PrimitiveGoal, PrimitiveKind, PrimitiveOutcome,
+    PrimitiveResult, SpindleMode,
+};
+
+use super::approach::Approach;
+use super::disassemble::Disassemble;
+use super::insert::Insert;
+use super::mate::Mate;
+use super::push::Push;
+use super::{Action, Progress, Tick};
+use crate::impedance::{CartesianImpedance, ImpedanceGains, TaskTarget};
+use crate::model::{JointVector, LinkPoses, RobotModel};
+use crate::safety::SpindleDuty;
+use shared_types::Pose;
+
+/// Ticks between feedback messages of the running goal.
+pub const FEEDBACK_EVERY: u64 = 10;
+
+/// The goal being run.
+#[derive(Debug, Clone, Copy)]
+struct Active {
+    goal_id: u64,
+    kind: PrimitiveKind,
+    started: u64,
+    deadline: u64,
+    max_spindle_torque: f64,
+}
+
+/// What the runner produced this tick.
+#[derive(Debug, Clone, Copy)]
+pub struct Output {
+    /// The command to pass through the safety layer.
+    pub request: JointCommand,
+    /// The duty it runs under.
+    pub duty: SpindleDuty,
+    /// Goals that ended this tick (a preempted or refused one and the running one at most).
+    pub results: [Option<PrimitiveResult>; 2],
+    /// Progress of the running goal, every [`FEEDBACK_EVERY`] ticks.
+    pub feedback: Option<PrimitiveFeedback>,
+}
+
+/// Runs primitive goals.
+#[derive(Debug, Clone)]
+pub struct PrimitiveRunner {
+    approach: Approach,
+    mate: Mate,
+    push: Push,
+    insert: Insert,
+    disassemble: Disassemble,
+    active: Option<Active>,
+    hold: Option<Action>,
+    law: CartesianImpedance,
+    last: Option<Action>,
+}
+
+fn bolt_pose(p: &Pose) -> nalgebra::Isometry3<f64> {
+    let [w, x, y, z] = p.rotation;
+    let q = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(w, x, y, z));
+    nalgebra::Isometry3::from_parts(nalgebra::Translation3::from(p.position), q)
+}
+
+fn result(a: &Active, tick: u64, outcome: PrimitiveOutcome) -> PrimitiveResult {
+    PrimitiveResult {
+        header: Header {
+            tick,
+            ..Header::default()
+        },
+        goal_id: a.goal_id,
+        ticks_taken: tick.saturating_sub(a.started),
+        max_spindle_torque: a.max_spindle_torque,
+        kind: a.kind.to_raw(),
+        outcome: outcome.to_raw(),
+    }
+}
+
+impl PrimitiveRunner {
+    /// A runner holding the pose of the first state it sees, with the arm's redundancy kept
+    /// near `posture`.
+    pub fn new(posture: JointVector) -> Self {
+        Self {
+            approach: Approach::default(),
+            mate: Mate::default(),
+            push: Push::default(),
+            insert: Insert::default(),
+            disassemble: Disassemble::default(),
+            active: None,
+            hold: None,
+            law: CartesianImpedance::new(ImpedanceGains::default(), posture),
+            last: None,
+        }
+    }
+
+    /// The kind and id of the running goal.
+    pub fn running(&self) -> Option<(PrimitiveKind, u64)> {
+        self.active.map(|a| (a.kind, a.goal_id))
+    }
+
+    /// The Mate controller (its last residual is worth reporting).
+    pub fn mate(&self) -> &Mate {
+        &self.mate
+    }
+
+    fn begin(&mut self, goal: &PrimitiveGoal, t: &Tick) -> Result<PrimitiveKind, GoalError> {
+        let kind = goal.kind().map_err(|_| GoalError::Kind)?;
+        let bolt = bolt_pose(&goal.target);
+        if !(bolt.translation.vector.iter().all(|v| v.is_finite())
+            && bolt.rotation.coords.iter().all(|v| v.is_finite()))
+        {
+            return Err(GoalError::Target);
+        }
+        match kind {
+            PrimitiveKind::Approach => {
+                let p = ApproachParams::decode(&goal.params)?;
+                self.approach.start(t, &bolt, p);
+            }
+            PrimitiveKind::Mate => {
+                let p = MateParams::decode(&goal.params)?;
+                self.mate.start(t, &bolt, p);
+            }
+            PrimitiveKind::Push => {
+                let p = PushParams::decode(&goal.params)?;
+                self.push.start(t, &bolt, p);
+            }
+            PrimitiveKind::Insert => {
+                let p = InsertParams::decode(&goal.params)?;
+                self.insert.start(t, &bolt, p);
+            }
+            PrimitiveKind::Disassemble => {
+                let p = DisassembleParams::decode(&goal.params)?;
+                self.disassemble.start(t, p);
+            }
+        }
+        Ok(kind)
+    }
+
+    /// Ends the running goal with `outcome` (a safety stop, a shutdown) and holds the tool
+    /// where it is.
+    pub fn abort(&mut self, t: &Tick, outcome: PrimitiveOutcome) -> Option<PrimitiveResult> {
+        let a = self.active.take()?;
+        self.hold = Some(Action::hold(TaskTarget::hold(t.tool)));
+        self.law.reset_integral();
+        Some(result(&a, t.tick, outcome))
+    }
+
+    /// One tick: starts `goal` if one arrived, steps the running goal or holds, and returns
+    /// the joint command request (not yet through the safety layer).
+    pub fn tick(
+        &mut self,
+        t: &Tick,
+        goal: Option<&PrimitiveGoal>,
+        model: &RobotModel,
+        poses: &LinkPoses,
+        q: &JointVector,
+        qd: &JointVector,
+    ) -> Output {
+        let mut results = [None, None];
+        if let Some(goal) = goal {
+            let previous = self.active;
+            match self.begin(goal, t) {
+                Ok(kind) => {
+                    if let Some(a) = previous {
+                        results[0] = Some(result(&a, t.tick, PrimitiveOutcome::Preempted));
+                    }
+                    let timeout = goal.timeout_ms.max(1);
+                    self.active = Some(Active {
+                        goal_id: goal.goal_id,
+                        kind,
+                        started: t.tick,
+                        deadline: t.tick.saturating_add(timeout),
+                        max_spindle_torque: 0.0,
+                    });
+                }
+                Err(e) => {
+                    tracing::warn!("goal {} refused: {e}", goal.goal_id);
+                    results[0] = Some(PrimitiveResult {
+                        header: Header {
+                            tick: t.tick,
+                            ..Header::default()
+                        },
+                        goal_id: goal.goal_id,
+                        ticks_taken: 0,
+                        max_spindle_torque: 0.0,
+                        kind: goal.kind,
+                        outcome: PrimitiveOutcome::InvalidGoal.to_raw(),
+                    });
+                }
+            }
+        }
+        let mut feedback = None;
+        let action = match self.active {
+            Some(mut a) => {
+                let (action, progress) = match a.kind {
+                    PrimitiveKind::Approach => self.approach.step(t),
+                    PrimitiveKind::Mate => self.mate.step(t),
+                    PrimitiveKind::Push => self.push.step(t),
+                    PrimitiveKind::Insert => self.insert.step(t),
+                    PrimitiveKind::Disassemble => self.disassemble.step(t),
+                };
+                a.max_spindle_torque = a.max_spindle_torque.max(t.state.spindle_torque.abs());
+                let progress = if t.tick >= a.deadline {
+                    Progress::Done(PrimitiveOutcome::Timeout)
+                } else {
+                    progress
+                };
+                match progress {
+                    Progress::Done(outcome) => {
+                        results[1] = Some(result(&a, t.tick, outcome));
+                        self.active = None;
+                        let held = if outcome == PrimitiveOutcome::Succeeded {
+                            let mut h = action;
+                            h.target.velocity = nalgebra::Vector6::zeros();
+                            h.spindle_mode = SpindleMode::Off;
+                            h.spindle_setpoint = 0.0;
+                            h.duty = SpindleDuty::Normal;
+                            h
+                        } else {
+                            self.law.reset_integral();
+                            Action::hold(TaskTarget::hold(t.tool))
+                        };
+                        self.hold = Some(held);
+                        held
+                    }
+                    Progress::Running { fraction, phase } => {
+                        self.active = Some(a);
+                        if t.tick.saturating_sub(a.started) % FEEDBACK_EVERY == 0 {
+                            feedback = Some(PrimitiveFeedback {
+                                header: Header {
+                                    tick: t.tick,
+                                    ..Header::default()
+                                },
+                                goal_id: a.goal_id,
+                                progress: fraction,
+                                spindle_torque: t.state.spindle_torque,
+                                position_error: (action.target.pose.translation.vector
+                                    - t.position())
+                                .norm(),
+                                kind: a.kind.to_raw(),
+                                phase,
+                            });
+                        }
+                        action
+                    }
+                }
+            }
+            None => *self
+                .hold
+                .get_or_insert_with(|| Action::hold(TaskTarget::hold(t.tool))),
+        };
+        self.law.gains = action.gains;
+        let tau = self.law.torques(model, poses, q, qd, &action.target, t.dt);
+        let mut request = JointCommand::zero(t.tick);
+        request.tau = tau.into();
+        request.spindle_mode = action.spindle_mode.to_raw();
+        request.spindle_setpoint = action.spindle_setpoint;
+        self.last = Some(action);
+        Output {
+            request,
+            duty: action.duty,
+            results,
+            feedback,
+        }
+    }
+
+    /// The action of the last tick.
+    pub fn last_action(&self) -> Option<&Action> {
+        self.last.as_ref()
+    }
+}
+
+/// Why a goal was refused.
+#[derive(Debug, thiserror::Error)]
+enum GoalError {
+    #[error("unknown primitive kind")]
+    Kind,
+    #[error("target pose is not finite")]
+    Target,
+    #[error(transparent)]
+    Param(#[from] ParamError),
+}

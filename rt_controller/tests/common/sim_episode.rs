@@ -1,0 +1,239 @@
+//! The controller's primitives against the simulator's world, in one process: the runner and
+//! the safety layer answer every state the world measures, tick by tick, as the process
+//! would. Perception is replaced by `oracle_belief`, which reads the true bolt and obstacles
+//! (plus noise the test chooses), so a primitive is judged on its control, not on vision.
+
+use std::path::Path;
+
+use nalgebra::{Isometry3, Point3, Quaternion, Translation3, UnitQuaternion};
+use rt_controller::model::{JointVector, RobotModel};
+use rt_controller::primitives::runner::PrimitiveRunner;
+use rt_controller::primitives::{PoseHistory, Tick};
+use rt_controller::safety::{SafetyLayer, SafetyLimits, SpindleDuty};
+use shared_types::{
+    Header, MAX_OBSTACLES, ObstacleEstimate, Pose, PredicateBelief, PrimitiveGoal, PrimitiveKind,
+    PrimitiveOutcome, PrimitiveResult, SpindleMode, belief_flags,
+};
+use sim::{Scenario, World};
+
+/// Camera period in ticks (30 Hz).
+pub const CAMERA_TICKS: u64 = 33;
+
+pub fn iso(p: &Pose) -> Isometry3<f64> {
+    let [w, x, y, z] = p.rotation;
+    Isometry3::from_parts(
+        Translation3::from(p.position),
+        UnitQuaternion::from_quaternion(Quaternion::new(w, x, y, z)),
+    )
+}
+
+pub struct SimEpisode {
+    pub world: World,
+    pub model: RobotModel,
+    pub safety: SafetyLayer,
+    pub runner: PrimitiveRunner,
+    pub history: PoseHistory,
+    pub belief: Option<PredicateBelief>,
+    pub tick: u64,
+    next_goal: u64,
+    /// Lateral error added to the oracle's bolt offset, m (tool frame x, y).
+    pub offset_bias: [f64; 2],
+    /// Whether the oracle reports obstacles.
+    pub see_obstacles: bool,
+    /// Largest spindle torque sent in torque mode during Insert, Nm.
+    pub max_insert_command: f64,
+    /// Ticks on which Insert sent a velocity-mode spindle command.
+    pub insert_velocity_ticks: u64,
+}
+
+impl SimEpisode {
+    pub fn new(scenario: &str, seed: u64) -> Self {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+        let scenario = Scenario::from_file(&root.join(format!("sim/scenarios/{scenario}.toml")))
+            .expect("scenario");
+        Self::from_scenario(&scenario, seed)
+    }
+
+    pub fn from_scenario(scenario: &Scenario, seed: u64) -> Self {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+        let world = World::from_scenario(scenario, seed).expect("world");
+        let model =
+            RobotModel::load(root.join("sim/assets/xmate7.urdf"), Some("tool_tip")).expect("model");
+        let q0 = JointVector::from(world.measure(0).q);
+        let safety = SafetyLayer::new(SafetyLimits::from_model(&model, &JointVector::zeros()));
+        Self {
+            world,
+            model,
+            safety,
+            runner: PrimitiveRunner::new(q0),
+            history: PoseHistory::default(),
+            belief: None,
+            tick: 0,
+            next_goal: 1,
+            offset_bias: [0.0; 2],
+            see_obstacles: true,
+            max_insert_command: 0.0,
+            insert_velocity_ticks: 0,
+        }
+    }
+
+    /// The coarse bolt pose the planner would send.
+    pub fn coarse(&self) -> Pose {
+        self.world.coarse_target_pose()
+    }
+
+    /// The true bolt pose (head top, z up).
+    pub fn true_bolt(&self) -> Pose {
+        let t = self.world.truth();
+        let b = &t.bolts[t.target_bolt];
+        Pose {
+            position: b.head_top,
+            rotation: [1.0, 0.0, 0.0, 0.0],
+        }
+    }
+
+    pub fn goal(&mut self, kind: PrimitiveKind, target: Pose, params: [f64; 8]) -> PrimitiveGoal {
+        let id = self.next_goal;
+        self.next_goal += 1;
+        PrimitiveGoal {
+            header: Header {
+                tick: self.tick,
+                ..Header::default()
+            },
+            goal_id: id,
+            target,
+            params,
+            timeout_ms: 20_000,
+            kind: kind.to_raw(),
+            bolt_index: 0,
+        }
+    }
+
+    /// What perception would report from a frame taken now, computed from the truth.
+    fn oracle_belief(&self, tool: &Isometry3<f64>) -> PredicateBelief {
+        let truth = self.world.truth();
+        let head = Point3::from(truth.bolts[truth.target_bolt].head_top);
+        let local = tool.inverse_transform_point(&head);
+        let mut b = PredicateBelief::uninformed(self.tick);
+        b.flags = belief_flags::NO_MODEL;
+        b.bolt_offset = [
+            local.x + self.offset_bias[0],
+            local.y + self.offset_bias[1],
+            local.z,
+        ];
+        b.bolt_offset_std = [2e-4; 3];
+        if self.see_obstacles {
+            let mut n = 0;
+            for (o, spec) in truth.obstacles.iter().zip(&self.world.scenario().obstacles) {
+                if n == MAX_OBSTACLES {
+                    break;
+                }
+                let pose = iso(&o.pose);
+                let c = tool.inverse_transform_point(&Point3::from(pose.translation.vector));
+                // A conservative box: the footprint radius across, the rest height along.
+                let r = spec.footprint_radius();
+                let h = spec.half_height();
+                b.obstacles[n] = ObstacleEstimate {
+                    position: [c.x, c.y, c.z],
+                    half_extent: [r / 2f64.sqrt(), r / 2f64.sqrt(), h],
+                    position_std: [1e-3; 3],
+                };
+                n += 1;
+            }
+            b.num_obstacles = n as u32;
+        }
+        b
+    }
+
+    /// Steps one tick with `goal` (if any) arriving; returns the results of this tick.
+    pub fn step(&mut self, goal: Option<&PrimitiveGoal>) -> [Option<PrimitiveResult>; 2] {
+        let state = self.world.measure(self.tick);
+        let q = JointVector::from(state.q);
+        let qd = JointVector::from(state.qd);
+        let poses = self.model.link_poses(&q);
+        let tool = poses.tip;
+        self.history.push(self.tick, tool);
+        let jac = self.model.jacobian(&poses);
+        let t = Tick {
+            tick: self.tick,
+            dt: 1e-3,
+            state: &state,
+            tool,
+            tool_velocity: jac * qd,
+            belief: self.belief.as_ref(),
+            history: &self.history,
+        };
+        let out = self.runner.tick(&t, goal, &self.model, &poses, &q, &qd);
+        let gravity: [f64; 7] = self.model.gravity_torques(&poses).into();
+        let tip: [f64; 3] = tool.translation.vector.into();
+        let cmd = self
+            .safety
+            .filter(&state, &out.request, &gravity, &tip, out.duty);
+        if out.duty == SpindleDuty::Insert {
+            match cmd.mode() {
+                Ok(SpindleMode::Torque) => {
+                    self.max_insert_command =
+                        self.max_insert_command.max(cmd.spindle_setpoint.abs())
+                }
+                Ok(SpindleMode::Velocity) => self.insert_velocity_ticks += 1,
+                _ => {}
+            }
+        }
+        // The camera's frame of this tick becomes a belief the controller sees next tick.
+        let camera_tick = self.tick.is_multiple_of(CAMERA_TICKS);
+        self.world.apply(&cmd);
+        self.world.step();
+        if camera_tick {
+            self.belief = Some(self.oracle_belief(&tool));
+        }
+        self.tick += 1;
+        out.results
+    }
+
+    /// Runs `goal` to its result (at most `max_ticks`).
+    pub fn run(&mut self, goal: PrimitiveGoal, max_ticks: u64) -> PrimitiveResult {
+        let end = self.tick + max_ticks;
+        let mut pending = Some(goal);
+        while self.tick < end {
+            let results = self.step(pending.take().as_ref());
+            for r in results.into_iter().flatten() {
+                if r.goal_id == goal.goal_id {
+                    return r;
+                }
+            }
+        }
+        panic!("goal {goal:?} gave no result within {max_ticks} ticks");
+    }
+
+    /// Runs `kind` toward `target` with `params`; returns its outcome.
+    pub fn primitive(
+        &mut self,
+        kind: PrimitiveKind,
+        target: Pose,
+        params: [f64; 8],
+    ) -> (PrimitiveOutcome, PrimitiveResult) {
+        let goal = self.goal(kind, target, params);
+        let r = self.run(goal, 30_000);
+        let outcome = r.outcome().expect("a known outcome");
+        eprintln!(
+            "{kind:?}: {outcome:?} after {} ticks, max spindle torque {:.2} Nm",
+            r.ticks_taken, r.max_spindle_torque
+        );
+        (outcome, r)
+    }
+
+    /// Holds for `ticks` without a goal.
+    pub fn idle(&mut self, ticks: u64) {
+        for _ in 0..ticks {
+            self.step(None);
+        }
+    }
+
+    /// Lateral distance of the socket axis from the true bolt axis, m.
+    pub fn lateral_error(&self) -> f64 {
+        let t = self.world.truth();
+        let head = t.bolts[t.target_bolt].head_top;
+        let tip = self.world.socket_tip_pose().translation;
+        (tip.x - head[0]).hypot(tip.y - head[1])
+    }
+}
