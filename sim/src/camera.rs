@@ -6,11 +6,18 @@
 //! (bounding spheres against the four side planes and the range) and sorted near to far; each
 //! ray then tests only the candidates whose box it crosses, nearer than its best hit so far.
 //! The candidate buffer and ray directions are allocated once, so a render allocates nothing.
+//!
+//! Per candidate, what every ray of a render shares is resolved once: the shape (no collider
+//! lookup or dynamic dispatch per ray), the inverse rotation and the camera origin in the
+//! shape's frame. A camera that never moves can also keep a [`Backdrop`], the depth of the
+//! colliders that never move (those on fixed bodies), and then cast only the moving ones,
+//! starting each ray from the backdrop's depth. Both give the bits a full render gives: each
+//! collider's time of impact is computed by the same operations, and the nearest one wins.
 
 use glamx::DPose3;
 use rapier3d::parry::bounding_volume::Aabb;
 use rapier3d::parry::query::Ray;
-use rapier3d::parry::shape::{Shape, ShapeType};
+use rapier3d::parry::shape::{Cuboid, Shape, ShapeType};
 use rapier3d::prelude::*;
 use shared_types::{CameraId, CameraIntrinsics, DEPTH_MAX_HEIGHT, DEPTH_MAX_WIDTH, DepthFrame};
 
@@ -179,18 +186,17 @@ impl DepthCamera {
     }
 }
 
-/// Nearest hit of one ray among `which` candidates (sorted near to far), or `far`.
+/// Nearest hit of one ray among `which` candidates (sorted near to far), or `best` if none is
+/// nearer.
 fn cast_pixel(
     candidates: &[Candidate],
     which: impl Iterator<Item = usize>,
     origin: Vec3,
     dir: Vec3,
-    far: f32,
+    mut best: f32,
     colliders: &ColliderSet,
 ) -> f32 {
     let inv_dir = Vec3::ONE / dir;
-    let ray = Ray::new(origin, dir);
-    let mut best = far;
     for i in which {
         let cand = &candidates[i];
         if cand.near > best {
@@ -204,11 +210,19 @@ fn cast_pixel(
         if tmax < tmin.max(0.0) || tmin > best {
             continue;
         }
-        let local = ray.inverse_transform_by(&cand.pose);
-        if let Some(toi) = colliders
-            .get(cand.handle)
-            .and_then(|c| cast_local(c.shape(), &local, best))
-        {
+        // What `Ray::inverse_transform_by(pose)` gives, with the origin part precomputed.
+        let local = Ray::new(cand.local_origin, cand.inv_rotation * dir);
+        let toi = match cand.shape {
+            LocalShape::Cuboid(half) => Cuboid::new(half).cast_local_ray(&local, best, true),
+            LocalShape::Cylinder {
+                half_height,
+                radius,
+            } => cylinder_y(half_height, radius, &local, best),
+            LocalShape::Other(handle) => colliders
+                .get(handle)
+                .and_then(|c| cast_local(c.shape(), &local, best)),
+        };
+        if let Some(toi) = toi {
             best = best.min(toi);
         }
     }
@@ -297,10 +311,43 @@ fn convex(p: &rapier3d::parry::shape::ConvexPolyhedron, ray: &Ray, max: f32) -> 
     enter(lo, hi, max)
 }
 
+/// A candidate's shape, resolved once per render.
+#[derive(Debug, Clone, Copy)]
+enum LocalShape {
+    /// Half extents (parry's own cast, as [`cast_local`] does).
+    Cuboid(Vec3),
+    /// Along local y (the analytic cast of [`cast_local`]).
+    Cylinder { half_height: f32, radius: f32 },
+    /// Anything else: looked up and cast by [`cast_local`].
+    Other(ColliderHandle),
+}
+
+impl LocalShape {
+    fn of(handle: ColliderHandle, shape: &dyn Shape) -> Self {
+        match shape.shape_type() {
+            ShapeType::Cuboid => shape
+                .as_cuboid()
+                .map_or(Self::Other(handle), |c| Self::Cuboid(c.half_extents)),
+            ShapeType::Cylinder => {
+                shape
+                    .as_cylinder()
+                    .map_or(Self::Other(handle), |c| Self::Cylinder {
+                        half_height: c.half_height,
+                        radius: c.radius,
+                    })
+            }
+            _ => Self::Other(handle),
+        }
+    }
+}
+
 #[derive(Debug, Clone, Copy)]
 struct Candidate {
-    handle: ColliderHandle,
-    pose: Pose,
+    shape: LocalShape,
+    /// Inverse of the collider's world rotation.
+    inv_rotation: Rotation,
+    /// The camera origin in the collider's frame.
+    local_origin: Vec3,
     aabb: Aabb,
     near: f32,
     /// Bounding-sphere centre in the camera frame and radius, for tile culling.
@@ -330,6 +377,40 @@ pub fn collider_pose(c: &Collider, bodies: &RigidBodySet) -> Pose {
     }
 }
 
+/// Whether a collider never moves: it has no parent body or a fixed one.
+fn is_static(c: &Collider, bodies: &RigidBodySet) -> bool {
+    c.parent()
+        .is_none_or(|h| bodies.get(h).is_some_and(|rb| rb.is_fixed()))
+}
+
+/// Which colliders a pass of the caster takes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Take {
+    All,
+    Static,
+    Moving,
+}
+
+/// The depth of the colliders that never move (no parent body or a fixed one) as one camera
+/// sees them from one pose: rendered once by [`RayCaster::backdrop`], then the start of every
+/// ray of [`RayCaster::render_over`], which casts only the moving colliders. Valid as long as
+/// the fixed bodies and their colliders stay as they were; the world never changes them.
+#[derive(Debug, Clone)]
+pub struct Backdrop {
+    camera: CameraId,
+    spec: CameraSpec,
+    pose: DPose3,
+    /// Time of impact per pixel, `max_range_m` where no static collider is hit, row-major.
+    depth: Vec<f32>,
+}
+
+impl Backdrop {
+    /// Whether this backdrop was rendered for `camera` at `pose`.
+    pub fn fits(&self, camera: &DepthCamera, pose: DPose3) -> bool {
+        self.camera == camera.id && self.spec == camera.spec && self.pose == pose
+    }
+}
+
 impl RayCaster {
     /// A caster whose buffer holds `capacity` colliders without growing.
     pub fn with_capacity(capacity: usize) -> Self {
@@ -350,18 +431,101 @@ impl RayCaster {
         skip: impl Fn(Part) -> bool,
         frame: &mut DepthFrame,
     ) {
+        set_geometry(camera, camera_pose, frame);
+        let n = (camera.spec.width * camera.spec.height) as usize;
+        let out = &mut frame.depth[..n];
+        self.trace(
+            camera,
+            camera_pose,
+            colliders,
+            bodies,
+            &skip,
+            Take::All,
+            None,
+            out,
+        );
+        clip(&camera.spec, out);
+    }
+
+    /// The [`Backdrop`] of `camera` at `camera_pose`: the colliders that never move, without
+    /// those for which `skip` is true. Allocates its image.
+    pub fn backdrop(
+        &mut self,
+        camera: &DepthCamera,
+        camera_pose: DPose3,
+        colliders: &ColliderSet,
+        bodies: &RigidBodySet,
+        skip: impl Fn(Part) -> bool,
+    ) -> Backdrop {
+        let n = (camera.spec.width * camera.spec.height) as usize;
+        let mut depth = vec![0.0; n];
+        self.trace(
+            camera,
+            camera_pose,
+            colliders,
+            bodies,
+            &skip,
+            Take::Static,
+            None,
+            &mut depth,
+        );
+        Backdrop {
+            camera: camera.id,
+            spec: camera.spec.clone(),
+            pose: camera_pose,
+            depth,
+        }
+    }
+
+    /// What [`RayCaster::render`] gives, bit for bit, casting only the moving colliders over
+    /// `backdrop` (rendered with the same `skip`). A backdrop of another camera or pose is not
+    /// used: then this is [`RayCaster::render`].
+    #[allow(clippy::too_many_arguments)]
+    pub fn render_over(
+        &mut self,
+        camera: &DepthCamera,
+        camera_pose: DPose3,
+        colliders: &ColliderSet,
+        bodies: &RigidBodySet,
+        skip: impl Fn(Part) -> bool,
+        backdrop: &Backdrop,
+        frame: &mut DepthFrame,
+    ) {
+        if !backdrop.fits(camera, camera_pose) {
+            self.render(camera, camera_pose, colliders, bodies, skip, frame);
+            return;
+        }
+        set_geometry(camera, camera_pose, frame);
+        let n = (camera.spec.width * camera.spec.height) as usize;
+        let out = &mut frame.depth[..n];
+        self.trace(
+            camera,
+            camera_pose,
+            colliders,
+            bodies,
+            &skip,
+            Take::Moving,
+            Some(&backdrop.depth),
+            out,
+        );
+        clip(&camera.spec, out);
+    }
+
+    /// The nearest time of impact per pixel among the colliders of `take` into `out`,
+    /// starting from `start` (or `max_range_m`): never more than that.
+    #[allow(clippy::too_many_arguments)]
+    fn trace(
+        &mut self,
+        camera: &DepthCamera,
+        camera_pose: DPose3,
+        colliders: &ColliderSet,
+        bodies: &RigidBodySet,
+        skip: &impl Fn(Part) -> bool,
+        take: Take,
+        start: Option<&[f32]>,
+        out: &mut [f32],
+    ) {
         let spec = &camera.spec;
-        frame.camera_id = camera.id.to_raw();
-        frame.width = spec.width;
-        frame.height = spec.height;
-        frame.intrinsics = camera.intrinsics;
-        frame.camera_pose = shared_types::Pose {
-            position: camera_pose.translation.to_array(),
-            rotation: {
-                let q = camera_pose.rotation;
-                [q.w, q.x, q.y, q.z]
-            },
-        };
         let pose: Pose = camera_pose.into();
         let origin = pose.translation;
         let rot = pose.rotation;
@@ -370,8 +534,14 @@ impl RayCaster {
 
         self.candidates.clear();
         for (handle, c) in colliders.iter() {
-            if !c.is_enabled() || Part::from_user_data(c.user_data).is_some_and(&skip) {
+            if !c.is_enabled() || Part::from_user_data(c.user_data).is_some_and(skip) {
                 continue;
+            }
+            match take {
+                Take::All => {}
+                Take::Static if !is_static(c, bodies) => continue,
+                Take::Moving if is_static(c, bodies) => continue,
+                Take::Static | Take::Moving => {}
             }
             let cp = collider_pose(c, bodies);
             let aabb = c.shape().compute_aabb(&cp);
@@ -383,9 +553,11 @@ impl RayCaster {
             if camera.planes.iter().any(|n| n.dot(centre) < -radius) {
                 continue;
             }
+            let inv_rotation = cp.rotation.inverse();
             self.candidates.push(Candidate {
-                handle,
-                pose: cp,
+                shape: LocalShape::of(handle, c.shape()),
+                inv_rotation,
+                local_origin: inv_rotation * (origin - cp.translation),
                 aabb,
                 near: centre.z - radius,
                 centre,
@@ -427,30 +599,17 @@ impl RayCaster {
                 for v in ty..v1 {
                     for u in tx..u1 {
                         let i = (v * w + u) as usize;
-                        let dir = rot * camera.dirs[i];
-                        let best = if overflow {
-                            cast_pixel(
-                                &self.candidates,
-                                0..self.candidates.len(),
-                                origin,
-                                dir,
-                                far,
-                                colliders,
-                            )
+                        let first = start.map_or(far, |s| s[i]);
+                        out[i] = if overflow {
+                            let dir = rot * camera.dirs[i];
+                            let all = 0..self.candidates.len();
+                            cast_pixel(&self.candidates, all, origin, dir, first, colliders)
+                        } else if count > 0 {
+                            let dir = rot * camera.dirs[i];
+                            let some = tile[..count].iter().map(|&j| j as usize);
+                            cast_pixel(&self.candidates, some, origin, dir, first, colliders)
                         } else {
-                            cast_pixel(
-                                &self.candidates,
-                                tile[..count].iter().map(|&j| j as usize),
-                                origin,
-                                dir,
-                                far,
-                                colliders,
-                            )
-                        };
-                        frame.depth[i] = if best < far && best >= near {
-                            best
-                        } else {
-                            0.0
+                            first
                         };
                     }
                 }
@@ -459,10 +618,112 @@ impl RayCaster {
     }
 }
 
+/// The frame's camera fields for `camera` at `camera_pose`.
+fn set_geometry(camera: &DepthCamera, camera_pose: DPose3, frame: &mut DepthFrame) {
+    let spec = &camera.spec;
+    frame.camera_id = camera.id.to_raw();
+    frame.width = spec.width;
+    frame.height = spec.height;
+    frame.intrinsics = camera.intrinsics;
+    frame.camera_pose = shared_types::Pose {
+        position: camera_pose.translation.to_array(),
+        rotation: {
+            let q = camera_pose.rotation;
+            [q.w, q.x, q.y, q.z]
+        },
+    };
+}
+
+/// Times of impact to depths: 0 (no return) outside `[min_range_m, max_range_m)`.
+fn clip(spec: &CameraSpec, depth: &mut [f32]) {
+    let (near, far) = (spec.min_range_m as f32, spec.max_range_m as f32);
+    for d in depth {
+        if !(*d < far && *d >= near) {
+            *d = 0.0;
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use rapier3d::parry::shape::{ConvexPolyhedron, Cylinder};
+
+    /// Over a backdrop of the fixed colliders, a render gives the bits of a full render; a
+    /// backdrop of another pose is not used.
+    #[test]
+    fn a_render_over_a_backdrop_is_the_full_render() {
+        let (mut bodies, mut colliders) = (RigidBodySet::new(), ColliderSet::new());
+        let fixed = bodies.insert(RigidBodyBuilder::fixed());
+        let tilted = Pose::from_parts(
+            Vec3::new(0.1, -0.05, 0.2),
+            Rotation::from_euler(glamx::EulerRot::XYZ, 0.3, -0.2, 0.5),
+        );
+        let moving = bodies.insert(RigidBodyBuilder::dynamic().pose(tilted));
+        let mut add = |b: ColliderBuilder, parent| {
+            colliders.insert_with_parent(b, parent, &mut bodies);
+        };
+        add(ColliderBuilder::cuboid(1.0, 1.0, 0.05), fixed);
+        add(
+            ColliderBuilder::cylinder(0.1, 0.05).translation(Vec3::new(-0.2, 0.1, 0.15)),
+            fixed,
+        );
+        add(ColliderBuilder::cuboid(0.05, 0.08, 0.03), moving);
+        add(
+            ColliderBuilder::cylinder(0.05, 0.02).translation(Vec3::new(0.1, 0.0, 0.0)),
+            moving,
+        );
+        add(
+            ColliderBuilder::ball(0.03).translation(Vec3::new(-0.1, 0.05, 0.0)),
+            moving,
+        );
+        let hex = crate::obstacles::hex_prism_points(0.05, 0.03);
+        if let Some(c) = ColliderBuilder::convex_hull(&hex) {
+            add(c.translation(Vec3::new(0.0, -0.1, 0.02)), moving);
+        }
+        let camera = DepthCamera::new(CameraId::Global, CameraSpec::global_default());
+        let pose = DPose3::from_parts(
+            glamx::DVec3::new(0.05, 0.0, 1.0),
+            glamx::DQuat::from_rotation_x(3.0),
+        );
+        let mut caster = RayCaster::default();
+        let mut full = DepthFrame::empty(CameraId::Global, 1, 1).expect("frame");
+        let mut over = full;
+        caster.render(&camera, pose, &colliders, &bodies, |_| false, &mut full);
+        let backdrop = caster.backdrop(&camera, pose, &colliders, &bodies, |_| false);
+        caster.render_over(
+            &camera,
+            pose,
+            &colliders,
+            &bodies,
+            |_| false,
+            &backdrop,
+            &mut over,
+        );
+        let n = 128 * 128;
+        let bits = |f: &DepthFrame| f.depth[..n].iter().map(|d| d.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&full), bits(&over));
+        let moving_px = full.depth[..n]
+            .iter()
+            .zip(&backdrop.depth)
+            .filter(|(d, b)| **d > 0.0 && **d < **b)
+            .count();
+        assert!(moving_px > 500, "the moving body is in view: {moving_px}");
+
+        // Another pose: the backdrop does not fit and is not used.
+        let moved = DPose3::from_translation(glamx::DVec3::X * 0.1) * pose;
+        caster.render(&camera, moved, &colliders, &bodies, |_| false, &mut full);
+        caster.render_over(
+            &camera,
+            moved,
+            &colliders,
+            &bodies,
+            |_| false,
+            &backdrop,
+            &mut over,
+        );
+        assert_eq!(bits(&full), bits(&over));
+    }
 
     /// The analytic casts hit where parry's GJK casts hit, and exactly on the surface: just
     /// before the hit is outside, just after inside (parry's GJK is off by up to a millimetre).

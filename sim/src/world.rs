@@ -19,7 +19,7 @@ use shared_types::{
 
 use crate::arm::{Arm, ArmBuildError};
 use crate::bolt::{Bolt, BoltPhase, SocketFrame};
-use crate::camera::{DepthCamera, RayCaster};
+use crate::camera::{Backdrop, DepthCamera, RayCaster};
 use crate::nutrunner::{NutrunnerSpec, RotorLoad, Spindle};
 use crate::obstacles::{self, ObstacleKind};
 use crate::parts::Part;
@@ -80,6 +80,9 @@ pub struct World {
     /// Wrist optical frame in the last link's frame.
     wrist_mount: DPose3,
     global_pose: DPose3,
+    /// What the global camera sees of the fixed colliders (floor, pack, arm base): it never
+    /// moves, so only the moving colliders are cast at each render.
+    global_backdrop: Backdrop,
     caster: RayCaster,
     rng_wrist: Rng,
     rng_global: Rng,
@@ -293,7 +296,12 @@ impl World {
             scenario.pack.centre_m[1],
             top + gspec.height_above_pack_m,
         ));
-        let colliders = phys.colliders.len();
+        let mut caster = RayCaster::with_capacity(phys.colliders.len() + 16);
+        let global = DepthCamera::new(CameraId::Global, gspec);
+        let global_backdrop =
+            caster.backdrop(&global, global_pose, &phys.colliders, &phys.bodies, |_| {
+                false
+            });
 
         let mut world = Self {
             phys,
@@ -307,10 +315,11 @@ impl World {
             tool_colliders: [housing, socket],
             obstacles: obstacle_bodies,
             wrist: DepthCamera::new(CameraId::Wrist, wspec),
-            global: DepthCamera::new(CameraId::Global, gspec),
+            global,
             wrist_mount,
             global_pose,
-            caster: RayCaster::with_capacity(colliders + 16),
+            global_backdrop,
+            caster,
             rng_wrist: Rng::new(seed, Stream::WristNoise),
             rng_global: Rng::new(seed, Stream::GlobalNoise),
             rng_sensor: Rng::new(seed, Stream::SensorNoise),
@@ -646,25 +655,36 @@ impl World {
     /// Renders `camera` as it sees the world now into `frame` (no allocation), with the
     /// scenario's noise. Frame tick is the world's tick.
     pub fn render(&mut self, camera: CameraId, frame: &mut DepthFrame) {
-        let (cam, pose, rng) = match camera {
+        let (cam, rng) = match camera {
             CameraId::Wrist => {
                 let link = self
                     .phys
                     .bodies
                     .get(self.arm.tool_body())
                     .map_or(DPose3::IDENTITY, |rb| DPose3::from(*rb.position()));
-                (&self.wrist, link * self.wrist_mount, &mut self.rng_wrist)
+                self.caster.render(
+                    &self.wrist,
+                    link * self.wrist_mount,
+                    &self.phys.colliders,
+                    &self.phys.bodies,
+                    |_| false,
+                    frame,
+                );
+                (&self.wrist, &mut self.rng_wrist)
             }
-            CameraId::Global => (&self.global, self.global_pose, &mut self.rng_global),
+            CameraId::Global => {
+                self.caster.render_over(
+                    &self.global,
+                    self.global_pose,
+                    &self.phys.colliders,
+                    &self.phys.bodies,
+                    |_| false,
+                    &self.global_backdrop,
+                    frame,
+                );
+                (&self.global, &mut self.rng_global)
+            }
         };
-        self.caster.render(
-            cam,
-            pose,
-            &self.phys.colliders,
-            &self.phys.bodies,
-            |_| false,
-            frame,
-        );
         frame.header.tick = self.tick;
         let n = (cam.spec.width * cam.spec.height) as usize;
         self.scenario.noise.apply_depth(&mut frame.depth[..n], rng);
