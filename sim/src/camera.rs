@@ -355,6 +355,9 @@ struct Candidate {
     radius: f32,
 }
 
+/// Slack of a candidate's nearest depth, m.
+const NEAR_MARGIN: f32 = 1e-4;
+
 /// Tiles of this many pixels square are culled together.
 const TILE: u32 = 8;
 /// Most candidates a tile keeps; a tile that would keep more tests all of them.
@@ -531,6 +534,8 @@ impl RayCaster {
         let rot = pose.rotation;
         let inv = rot.inverse();
         let (near, far) = (spec.min_range_m as f32, spec.max_range_m as f32);
+        // The optical axis in the world, for the nearest depth of a box.
+        let axis = (rot * Vec3::Z).abs();
 
         self.candidates.clear();
         for (handle, c) in colliders.iter() {
@@ -554,12 +559,17 @@ impl RayCaster {
                 continue;
             }
             let inv_rotation = cp.rotation.inverse();
+            // The box's nearest corner along the optical axis, less a margin far above the
+            // rounding of any time of impact: no hit of the collider is nearer. Tighter than
+            // the bounding sphere for flat boxes (floor, pack), so they sort behind what
+            // stands on them.
+            let box_near = centre.z - axis.dot(aabb.half_extents()) - NEAR_MARGIN;
             self.candidates.push(Candidate {
                 shape: LocalShape::of(handle, c.shape()),
                 inv_rotation,
                 local_origin: inv_rotation * (origin - cp.translation),
                 aabb,
-                near: centre.z - radius,
+                near: box_near.max(centre.z - radius),
                 centre,
                 radius,
             });
