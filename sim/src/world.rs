@@ -243,6 +243,11 @@ impl World {
                     .user_data(part.to_user_data()),
                 Some(body),
             );
+            // Still until the socket turns it, which wakes it (`set_next_kinematic_position`
+            // of a new pose): asleep, rapier skips its AABBs and island bookkeeping.
+            if let Some(rb) = phys.bodies.get_mut(body) {
+                rb.sleep();
+            }
             bolts.push(bolt);
             bolt_bodies.push(body);
         }

@@ -359,3 +359,59 @@ fn the_ground_truth_sample_tells_the_target_bolt_and_the_tool_tip() {
     w.truth_sample(&mut g);
     assert!(g.bolt_out(1) && !g.bolt_out(0), "{:b}", g.bolts_out);
 }
+
+/// Bolt bodies are kinematic and start asleep; one the socket turns still follows its thread
+/// in rapier from the first step (where the cameras and the contacts see it).
+#[test]
+fn an_engaged_bolt_body_follows_the_socket_from_the_first_turn() {
+    use rapier3d::prelude::Pose;
+    use sim::bolt::{BoltPhase, SocketContact};
+    use sim::parts::Part;
+    let mut s = scenario("accurate");
+    // The socket starts 30 mm above the head: a head 32 mm taller reaches 2 mm into it.
+    s.bolts.bolt.head_height_m += 0.032;
+    let mut w = World::from_scenario(&s, 1).unwrap();
+    let body = w
+        .physics()
+        .colliders
+        .iter()
+        .find(|(_, c)| Part::from_user_data(c.user_data) == Some(Part::Bolt(0)))
+        .and_then(|(_, c)| c.parent())
+        .unwrap();
+    assert!(w.physics().bodies.get(body).unwrap().is_sleeping());
+    let tip = w.socket_tip_pose().translation;
+    let b = &mut w.bolts_mut()[0];
+    assert!(
+        (b.head_top() - tip - DVec3::Z * 2e-3).length() < 2e-4,
+        "{tip}"
+    );
+    // Script it broken loose and in the socket.
+    b.phase = BoltPhase::Loose;
+    b.contact = SocketContact::Engaged { seated: false };
+    let angle0 = b.angle;
+    let target = s.arm.initial_q;
+    for t in 0..500 {
+        let mut cmd = hold(&w, &target, t);
+        cmd.spindle_mode = SpindleMode::Velocity.to_raw();
+        // Slowly: the tests' PD hold is too stiff for the wrist against a hard spin-up.
+        cmd.spindle_setpoint = -1.0;
+        w.apply(&cmd);
+        w.step();
+        let (c, q) = w.bolts()[0].body_pose();
+        let want = Pose::from_parts(c.as_vec3(), q.as_quat());
+        let got = *w.physics().bodies.get(body).unwrap().position();
+        assert!(
+            (got.translation - want.translation).length() < 1e-6
+                && got.rotation.dot(want.rotation).abs() > 1.0 - 1e-6,
+            "tick {t}: body at {got:?}, bolt at {want:?}"
+        );
+    }
+    let b = &w.bolts()[0];
+    assert!(b.is_engaged(), "{:?}", b.contact);
+    assert!(
+        b.angle < angle0 - 0.3 && b.rise > 0.0,
+        "{} {}",
+        b.angle - angle0,
+        b.rise
+    );
+}
