@@ -197,11 +197,14 @@ fn shoulder_torque_of_the_stretched_arm() {
         (0.6, 0.79 + 0.03),
         (0.15, 0.85 + 0.005),
         (1.5, 0.85 + 0.0942271),
-        (0.072, 0.85 + 0.04 - 0.0125),
+        // The camera body's centre, 12.5 mm behind the lens along its optical axis, which is
+        // pitched 38 degrees from the tool axis.
+        (0.072, 0.85 + 0.21 - 0.0125 * 38f64.to_radians().cos()),
     ];
     let moment: f64 = parts.iter().map(|(m, d)| m * d).sum::<f64>() * 9.81;
-    // The camera sits 75 mm off the axis, which turns into a vertical offset here: it adds no
-    // moment about J2 in this pose. Positive q2 tips the arm towards +x, so gravity pulls back.
+    // The camera sits about 88 mm off the axis, which turns into a vertical offset here: it adds
+    // no moment about J2 in this pose. Positive q2 tips the arm towards +x, so gravity pulls
+    // back.
     assert!(
         (g[1] + moment).abs() < 1e-9,
         "g2 = {} vs moment {moment}",

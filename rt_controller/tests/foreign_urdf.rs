@@ -91,14 +91,23 @@ fn ros_frames_resolve() {
     );
     let base = at("base");
     assert!((base.rotation.angle() - std::f64::consts::PI).abs() < 1e-12);
-    // The optical frame of the camera has the flange's axes.
+    // The optical frame of the camera is the flange's axes pitched 38 degrees about flange y
+    // (towards the tool axis), 80 mm off the axis and 210 mm down it.
     let cam = at("wrist_camera");
+    let pitched = poses.tip.rotation
+        * nalgebra::UnitQuaternion::from_axis_angle(
+            &nalgebra::Vector3::y_axis(),
+            -38f64.to_radians(),
+        );
     assert!(
-        (cam.rotation.to_rotation_matrix().matrix()
-            - poses.tip.rotation.to_rotation_matrix().matrix())
-        .abs()
-        .max()
+        (cam.rotation.to_rotation_matrix().matrix() - pitched.to_rotation_matrix().matrix())
+            .abs()
+            .max()
             < 1e-12
     );
+    let lens = poses
+        .tip
+        .inverse_transform_point(&cam.translation.vector.into());
+    assert!((lens.coords - nalgebra::Vector3::new(0.08, 0.0, 0.21)).norm() < 1e-12);
     assert!(model.frame_id("no_such_link").is_none());
 }

@@ -81,11 +81,14 @@ fn known_poses_of_the_xmate_layout() {
     let tool_axis = horizontal.rotation * Vector3::z();
     assert!((tool_axis - Vector3::x()).norm() < 1e-12);
 
-    // Camera: 75 mm beside the tool axis, 40 mm above the flange, looking along the tool axis.
+    // Camera: 80 mm beside the tool axis, 210 mm beyond the flange (40 mm short of the socket
+    // tip), its optical axis pitched 38 degrees towards the tool axis.
     let cam_model = xmate(Some("wrist_camera"));
     let cam = cam_model.tip_pose(&JointVector::zeros());
-    assert!((cam.translation.vector - Vector3::new(0.075, 0.0, 1.19 + 0.04)).norm() < 1e-12);
-    assert!((cam.rotation * Vector3::z() - Vector3::z()).norm() < 1e-12);
+    assert!((cam.translation.vector - Vector3::new(0.08, 0.0, 1.19 + 0.21)).norm() < 1e-12);
+    let pitch = 38f64.to_radians();
+    let optical = Vector3::new(-pitch.sin(), 0.0, pitch.cos());
+    assert!((cam.rotation * Vector3::z() - optical).norm() < 1e-12);
 }
 
 /// The default tip is the child of the last movable joint; the bodies' frames are the joint

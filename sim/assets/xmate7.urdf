@@ -36,9 +36,15 @@
   Tool. Fixed joints: link7 -> flange (adapter plate, 0.15 kg) -> nutrunner (1.5 kg: a 0.18 m
   motor body of radius 40 mm and a 70 mm socket extension of radius 12 mm, 0.25 m in all along
   the flange z axis) -> tool_tip at the socket end. Tool axis = tool_tip z axis = flange z axis.
-  wrist_camera: a D435-sized body (90 x 25 x 25 mm, 72 g) beside the tool, 75 mm off the tool
-  axis along flange x; its frame is an optical frame (z forward along the tool axis, x right,
-  y down) at the lens face.
+  wrist_camera: a D435-sized body (90 x 25 x 25 mm, 72 g) on a bracket beside the socket, lens
+  face 80 mm off the tool axis along flange x and 210 mm down the tool axis (40 mm behind the
+  socket tip, below the housing), pitched 38 deg about flange y towards the tool axis. Its frame
+  is an optical frame (z forward, x right, y down) at the lens face; the optical axis meets the
+  tool axis 62 mm beyond the socket tip. A camera looking straight along the tool axis from the
+  flange cannot see under the 40 mm housing; from here, with the socket tip 30-80 mm above a
+  bolt head and up to 10 mm off it sideways, the head and the pack top 25 mm around it are in
+  view (within 60 % of a 60 deg field of view) and no ray to them passes within 6 mm of the
+  socket or the housing. The body stays 32 mm above the plane of the socket tip.
 -->
 <robot name="xmate7">
 
@@ -350,9 +356,9 @@
   </joint>
   <link name="tool_tip"/>
 
-  <!-- Wrist camera beside the tool, looking along the tool axis. -->
+  <!-- Wrist camera beside the socket, pitched 38 deg (0.6632 rad) towards the tool axis. -->
   <joint name="wrist_camera_joint" type="fixed">
-    <origin xyz="0.075 0 0.04" rpy="0 0 0"/>
+    <origin xyz="0.08 0 0.21" rpy="0 -0.6632251157578453 0"/>
     <parent link="flange"/>
     <child link="wrist_camera"/>
   </joint>

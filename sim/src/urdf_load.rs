@@ -700,7 +700,18 @@ mod tests {
         let frame = |n: &str| arm.frames.iter().find(|(f, _)| f == n).map(|(_, p)| *p);
         assert!((arm.flange.translation.z - 0.06).abs() < 1e-12);
         assert!((frame("tool_tip").unwrap().translation.z - 0.31).abs() < 1e-12);
-        assert!((frame("wrist_camera").unwrap().translation.x - 0.075).abs() < 1e-12);
+        // The wrist camera beside the socket, 80 mm off the tool axis, 40 mm behind the tip,
+        // its optical axis pitched 38 degrees towards the tool axis.
+        let camera = frame("wrist_camera").unwrap();
+        let lens = camera.translation - arm.flange.translation;
+        assert!(
+            (lens - DVec3::new(0.08, 0.0, 0.21)).length() < 1e-12,
+            "{lens}"
+        );
+        let optical = camera.rotation * DVec3::Z;
+        let pitch = 38f64.to_radians();
+        let expected = DVec3::new(-pitch.sin(), 0.0, pitch.cos());
+        assert!((optical - expected).length() < 1e-12, "{optical}");
     }
 
     #[test]

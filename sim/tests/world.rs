@@ -202,30 +202,66 @@ fn a_rendered_depth_image_of_a_known_scene_has_exact_depths() {
     assert!(valid > 64 * 64 / 2, "{valid}");
 }
 
-#[test]
-fn the_wrist_camera_sees_the_bolt_head_nearer_than_the_pack() {
-    let mut s = scenario("accurate");
-    // xmate7's camera (75 mm off axis at the flange) cannot see under the 40 mm housing at
-    // this range; a camera beside the socket, tilted 10 degrees towards it, can.
-    s.arm.initial_q = [0.0, 0.4966, 0.0, 1.4986, 0.0, 1.1465, 0.0];
-    s.cameras.wrist.mount_frame = None;
-    s.cameras.wrist.offset_m = [0.05, 0.0, 0.2];
-    s.cameras.wrist.offset_rpy_deg = [0.0, -10.0, 0.0];
-    let mut w = World::from_scenario(&s, 1).unwrap();
+/// The world point a pixel of `frame` sees (None without a return).
+fn world_point(frame: &DepthFrame, u: usize, v: usize) -> Option<DVec3> {
+    let d = frame.depth[v * frame.width as usize + u] as f64;
+    if d <= 0.0 {
+        return None;
+    }
+    let k = frame.intrinsics;
+    let p = frame.camera_pose;
+    let [w, x, y, z] = p.rotation;
+    let rot = glamx::DQuat::from_xyzw(x, y, z, w);
+    let local = DVec3::new(
+        (u as f64 - k.cx) / k.fx * d,
+        (v as f64 - k.cy) / k.fy * d,
+        d,
+    );
+    Some(rot * local + DVec3::from_array(p.position))
+}
+
+/// Checks that the wrist frame shows the target bolt's top face and the pack top in every
+/// direction around it out to `radius`; returns the pixels on the top face.
+fn assert_head_and_surroundings_in_view(w: &mut World, radius: f64) -> usize {
+    let s = w.scenario().clone();
     let mut frame = DepthFrame::empty(CameraId::Wrist, 1, 1).unwrap();
     w.render(CameraId::Wrist, &mut frame);
-    let px = frame.pixels().unwrap();
-    let mut sorted: Vec<f32> = px.iter().copied().filter(|d| *d > 0.0).collect();
-    sorted.sort_by(f32::total_cmp);
-    let far = sorted[sorted.len() / 2] as f64;
-
-    let head = s.bolts.bolt.head_height_m;
+    let head = w.bolts()[s.pack.target_bolt].head_top();
+    let top = s.pack.top_z();
+    let (mut on_head, mut sectors) = (0, [0usize; 16]);
+    for v in 0..frame.height as usize {
+        for u in 0..frame.width as usize {
+            // The socket (above) may stand over the head in x and y; not the pack top.
+            let Some(p) = world_point(&frame, u, v).filter(|p| p.z < top + 0.01) else {
+                continue;
+            };
+            let r = (p.x - head.x).hypot(p.y - head.y);
+            if r < 5.0e-3 {
+                assert!((p.z - head.z).abs() < 1e-4, "({u},{v}) on the head: {p}");
+                on_head += 1;
+            } else if r > 9.0e-3 && r < radius {
+                assert!((p.z - top).abs() < 1e-4, "({u},{v}) beside the head: {p}");
+                let a = (p.y - head.y).atan2(p.x - head.x) + std::f64::consts::PI;
+                sectors[((a / std::f64::consts::TAU * 16.0) as usize).min(15)] += 1;
+            }
+        }
+    }
+    assert!(on_head >= 5, "{on_head} pixels on the head's top face");
     assert!(
-        sorted
-            .iter()
-            .any(|d| ((far - *d as f64) - head).abs() < 2e-4),
-        "some pixels are one head height nearer than the pack"
+        sectors.iter().all(|n| *n >= 3),
+        "the pack top around the head is hidden in part: {sectors:?}"
     );
+    on_head
+}
+
+#[test]
+fn the_wrist_camera_sees_the_bolt_head_and_the_pack_top_around_it() {
+    // xmate7's camera beside the socket, pitched towards the tool axis, with the socket tip
+    // 30 mm above the head (the scenario's start).
+    let s = scenario("accurate");
+    assert_eq!(s.cameras.wrist.mount_frame.as_deref(), Some("wrist_camera"));
+    let mut w = World::from_scenario(&s, 1).unwrap();
+    assert_head_and_surroundings_in_view(&mut w, 0.025);
 }
 
 #[test]

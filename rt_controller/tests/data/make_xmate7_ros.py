@@ -158,15 +158,28 @@ joints.append(joint("flange_joint", "fixed", "link7", "flange", (0, 0, 0.06)))
 joints.append(joint("flange-tool0", "fixed", "flange", "tool0", (0, 0, 0)))
 joints.append(joint("tool0-nutrunner", "fixed", "tool0", "nutrunner", (0, 0, 0)))
 joints.append(joint("tool_tip_joint", "fixed", "nutrunner", "tool_tip", (0, 0, 0.25)))
-# Camera: ROS body frame (x forward along the tool axis, y = -flange x, z = -flange y), then
-# the optical frame with the standard rpy (-90, 0, -90) deg, which lands back on the flange axes.
-cam_body = [[0, -1, 0], [0, 0, -1], [1, 0, 0]]  # columns: camera x, y, z in flange axes
-cam_rpy = (PI / 2, -PI / 2, 0)  # rpy of cam_body, see the check below
-assert all(abs(a - b) < 1e-12 for ra, rb in zip(rpy(*cam_rpy), cam_body) for a, b in zip(ra, rb))
+# Camera: the clean file's optical frame is pitched CAM_PITCH about flange y. Here a ROS body
+# frame (x forward along the optical axis, y = -optical x, z = -optical y), then the optical
+# frame with the standard rpy (-90, 0, -90) deg, which lands back on the clean optical axes.
+CAM_XYZ = (0.08, 0, 0.21)
+CAM_PITCH = -0.6632251157578453
+cam_body = [[0, -1, 0], [0, 0, -1], [1, 0, 0]]  # columns: camera x, y, z in optical axes
+cam_mount = mul(ry(CAM_PITCH), cam_body)  # columns: camera x, y, z in flange axes
+
+
+def rpy_of(m):
+    """URDF roll, pitch, yaw of a rotation matrix (R = Rz(yaw) Ry(pitch) Rx(roll))."""
+    pitch = math.asin(-m[2][0])
+    return (math.atan2(m[2][1], m[2][2]), pitch, math.atan2(m[1][0], m[0][0]))
+
+
+cam_rpy = rpy_of(cam_mount)
+assert all(abs(a - b) < 1e-12 for ra, rb in zip(rpy(*cam_rpy), cam_mount) for a, b in zip(ra, rb))
 opt_rpy = (-PI / 2, 0, -PI / 2)
 total = mul(rpy(*cam_rpy), rpy(*opt_rpy))
-assert all(abs(total[i][j] - (i == j)) < 1e-12 for i in range(3) for j in range(3))
-joints.append(joint("wrist_camera_mount", "fixed", "flange", "wrist_camera_link", (0.075, 0, 0.04), cam_rpy))
+clean = ry(CAM_PITCH)
+assert all(abs(total[i][j] - clean[i][j]) < 1e-12 for i in range(3) for j in range(3))
+joints.append(joint("wrist_camera_mount", "fixed", "flange", "wrist_camera_link", CAM_XYZ, cam_rpy))
 joints.append(joint("wrist_camera_optical_joint", "fixed", "wrist_camera_link", "wrist_camera", (0, 0, 0), opt_rpy))
 
 links.append('  <link name="world"/>')

@@ -106,7 +106,7 @@
   <joint name="wrist_camera_mount" type="fixed">
     <parent link="flange"/>
     <child link="wrist_camera_link"/>
-    <origin xyz="0.075 0.0 0.04" rpy="1.5707963267948966 -1.5707963267948966 0.0"/>
+    <origin xyz="0.08 0.0 0.21" rpy="-1.5707963267948966 -0.9075712110370513 3.141592653589793"/>
   </joint>
   <joint name="wrist_camera_optical_joint" type="fixed">
     <parent link="wrist_camera_link"/>
