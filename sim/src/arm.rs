@@ -328,6 +328,36 @@ impl Arm {
         (q, qd)
     }
 
+    /// Moves the arm to joint positions `q` at rest, without stepping: the links and their
+    /// bodies are placed where the joints put them and every joint velocity is zeroed. For
+    /// placing the arm in tests and data sets (a teleport, not a motion); `q` must lie within
+    /// the limits (the caller checks).
+    pub fn set_joint_positions(&self, world: &mut PhysicsWorld, q: &[f64; NUM_JOINTS]) {
+        let (now, _) = self.joint_state(world);
+        let PhysicsWorld {
+            bodies,
+            multibody_joints,
+            ..
+        } = world;
+        let Some((mb, _)) = multibody_joints.get_mut(self.joints[0]) else {
+            return;
+        };
+        for i in 0..NUM_JOINTS {
+            if let Some(link) = mb.link_mut(self.link_ids[i]) {
+                link.joint.apply_displacement(&[(q[i] - now[i]) as f32]);
+            }
+        }
+        mb.generalized_velocity_mut().fill(0.0);
+        mb.forward_kinematics(bodies, false);
+        mb.update_rigid_bodies(bodies, true);
+        for &h in &self.links {
+            if let Some(rb) = bodies.get_mut(h) {
+                rb.set_linvel(Vec3::ZERO, false);
+                rb.set_angvel(Vec3::ZERO, false);
+            }
+        }
+    }
+
     /// Joint torques that hold the arm against gravity at its present configuration: the
     /// generalised gravity force from each link's centre-of-mass Jacobian, negated. For test
     /// and benchmark controller stubs; a real controller uses its own model of the arm.

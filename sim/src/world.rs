@@ -20,6 +20,7 @@ use shared_types::{
 use crate::arm::{Arm, ArmBuildError};
 use crate::bolt::{Bolt, BoltPhase, SocketFrame};
 use crate::camera::{DepthCamera, RayCaster};
+use crate::kinematics::{ArmKinematics, IkError, IkOptions};
 use crate::nutrunner::{NutrunnerSpec, RotorLoad, Spindle};
 use crate::obstacles::{self, ObstacleKind};
 use crate::parts::Part;
@@ -63,11 +64,26 @@ pub enum WorldBuildError {
     },
 }
 
+/// Joint positions [`World::set_joint_positions`] refused.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("joint {joint}: {q} rad is not within its limits [{lower}, {upper}]")]
+pub struct JointPositionError {
+    /// Index of the joint, 0-based.
+    pub joint: usize,
+    /// The requested position (possibly not finite).
+    pub q: f64,
+    /// Its lower limit.
+    pub lower: f64,
+    /// Its upper limit.
+    pub upper: f64,
+}
+
 /// The simulated world.
 pub struct World {
     phys: PhysicsWorld,
     scenario: Scenario,
     arm: Arm,
+    kinematics: ArmKinematics,
     tool: NutrunnerSpec,
     spindle: Spindle,
     bolts: Vec<Bolt>,
@@ -182,6 +198,7 @@ impl World {
             path: scenario.source.clone(),
             source,
         })?;
+        let kinematics = ArmKinematics::new(model, base);
         let flange = arm.flange_in_link7();
         let housing_len = tool.length_m - tool.socket_length_m;
         let y_to_z = DQuat::from_rotation_x(std::f64::consts::FRAC_PI_2);
@@ -299,6 +316,7 @@ impl World {
             phys,
             scenario: scenario.clone(),
             arm,
+            kinematics,
             tool,
             spindle: Spindle::default(),
             bolts,
@@ -350,6 +368,54 @@ impl World {
     /// up (as a tool pose it points the other way), with the scenario's N(0, sigma^2) error.
     pub fn coarse_target_pose(&self) -> WirePose {
         wire_pose(DPose3::from_translation(self.coarse_target))
+    }
+
+    /// The arm's kinematics, from the model the multibody was built from.
+    pub fn kinematics(&self) -> &ArmKinematics {
+        &self.kinematics
+    }
+
+    /// The joint positions now, rad.
+    pub fn joint_positions(&self) -> [f64; NUM_JOINTS] {
+        self.arm.joint_state(&self.phys).0
+    }
+
+    /// Moves the arm to `q` at rest without stepping (a teleport: no tick passes, nothing
+    /// else moves), so cameras can be rendered from a chosen pose. Refused outside the joint
+    /// limits.
+    pub fn set_joint_positions(&mut self, q: &[f64; NUM_JOINTS]) -> Result<(), JointPositionError> {
+        for (i, &qi) in q.iter().enumerate() {
+            let (lower, upper) = self.arm.limits(i);
+            if !(lower..=upper).contains(&qi) {
+                return Err(JointPositionError {
+                    joint: i,
+                    q: qi,
+                    lower,
+                    upper,
+                });
+            }
+        }
+        self.teleport(q);
+        Ok(())
+    }
+
+    fn teleport(&mut self, q: &[f64; NUM_JOINTS]) {
+        self.arm.set_joint_positions(&mut self.phys, q);
+        self.tool_com_velocity = DVec3::ZERO;
+        self.update_measurement();
+    }
+
+    /// Puts the socket tip at `target` (world; z along the tool axis, away from the flange)
+    /// by inverse kinematics from the present joint positions, and moves the arm there as
+    /// [`World::set_joint_positions`] does. Returns the joint positions.
+    pub fn place_tool_tip(&mut self, target: DPose3) -> Result<[f64; NUM_JOINTS], IkError> {
+        let tip = self.arm.flange_in_link7() * self.tool.tip_in_flange();
+        let q =
+            self.kinematics
+                .solve(target, tip, &self.joint_positions(), &IkOptions::default())?;
+        // The solver keeps q within the limits.
+        self.teleport(&q);
+        Ok(q)
     }
 
     /// Takes the command for the next step. A command with non-finite values or an unknown

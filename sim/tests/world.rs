@@ -264,6 +264,62 @@ fn the_wrist_camera_sees_the_bolt_head_and_the_pack_top_around_it() {
     assert_head_and_surroundings_in_view(&mut w, 0.025);
 }
 
+/// The socket tip pose `hover` above the target bolt's head top and `offset` beside it (world
+/// x, y), tool pointing down as at the scenario's start, turned by `yaw` about the vertical.
+fn hover_pose(w: &World, hover: f64, offset: [f64; 2], yaw: f64) -> glamx::DPose3 {
+    let head = w.bolts()[w.scenario().pack.target_bolt].head_top();
+    let start = w.socket_tip_pose();
+    glamx::DPose3::from_parts(
+        head + DVec3::new(offset[0], offset[1], hover),
+        glamx::DQuat::from_rotation_z(yaw) * start.rotation,
+    )
+}
+
+#[test]
+fn the_tool_tip_can_be_placed_and_the_camera_sees_the_head_from_every_hover_pose() {
+    let s = scenario("accurate");
+    let mut w = World::from_scenario(&s, 1).unwrap();
+    let tick = w.tick();
+    for hover in [0.03, 0.055, 0.08] {
+        for (i, offset) in [
+            [0.0, 0.0],
+            [0.01, 0.0],
+            [-0.01, 0.0],
+            [0.0, 0.01],
+            [-0.007, -0.007],
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let yaw = 0.4 * i as f64 - 0.8;
+            let target = hover_pose(&w, hover, offset, yaw);
+            let q = w.place_tool_tip(target).unwrap();
+            assert_eq!(w.measure(0).q, w.joint_positions());
+            let got = w.socket_tip_pose();
+            // rapier holds the links in f32.
+            assert!(
+                (got.translation - target.translation).length() < 2e-6,
+                "{hover} {offset:?}: {} vs {}",
+                got.translation,
+                target.translation
+            );
+            let rel = got.rotation * target.rotation.inverse();
+            assert!(rel.xyz().length() < 1e-5, "{rel}");
+            assert!(
+                q.iter()
+                    .zip(w.joint_positions())
+                    .all(|(a, b)| (a - b).abs() < 1e-5)
+            );
+            assert_head_and_surroundings_in_view(&mut w, 0.025);
+        }
+    }
+    assert_eq!(w.tick(), tick, "placing the tool steps nothing");
+    let mut q = w.joint_positions();
+    q[3] = 4.0;
+    let err = w.set_joint_positions(&q).unwrap_err();
+    assert_eq!(err.joint, 3);
+}
+
 #[test]
 fn a_pushed_block_moves() {
     let mut s = scenario("obstacle");
