@@ -5,8 +5,9 @@
 mod common;
 
 use common::sim_episode::SimEpisode;
-use shared_types::primitive_params::{ApproachParams, InsertParams};
+use shared_types::primitive_params::{ApproachParams, DisassembleParams, InsertParams};
 use shared_types::{Pose, PrimitiveKind, PrimitiveOutcome};
+use sim::bolt::BoltPhase;
 
 fn approach(ep: &mut SimEpisode, target: Pose) -> PrimitiveOutcome {
     let p = ApproachParams::default().encode();
@@ -16,6 +17,24 @@ fn approach(ep: &mut SimEpisode, target: Pose) -> PrimitiveOutcome {
 fn insert(ep: &mut SimEpisode, target: Pose) -> PrimitiveOutcome {
     let p = InsertParams::default().encode();
     ep.primitive(PrimitiveKind::Insert, target, p).0
+}
+
+fn disassemble(ep: &mut SimEpisode, target: Pose, feed_ratio: f64) -> PrimitiveOutcome {
+    let p = DisassembleParams {
+        feed_ratio,
+        ..DisassembleParams::default()
+    }
+    .encode();
+    ep.primitive(PrimitiveKind::Disassemble, target, p).0
+}
+
+/// Approach and Insert on the accurate scenario, checked; the socket is then seated.
+fn seated(seed: u64) -> (SimEpisode, Pose) {
+    let mut ep = SimEpisode::new("accurate", seed);
+    let target = ep.coarse();
+    assert_eq!(approach(&mut ep, target), PrimitiveOutcome::Succeeded);
+    assert_eq!(insert(&mut ep, target), PrimitiveOutcome::Succeeded);
+    (ep, target)
 }
 
 fn assert_insert_limit(ep: &SimEpisode) {
@@ -92,4 +111,103 @@ fn a_goal_with_a_bad_parameter_is_refused_at_once() {
     let r = ep.run(goal, 10);
     assert_eq!(r.outcome(), Ok(PrimitiveOutcome::InvalidGoal));
     assert_eq!(ep.runner.running(), None);
+}
+
+#[test]
+fn a_pitch_matched_disassemble_removes_the_bolt() {
+    let (mut ep, target) = seated(1);
+    let break_loose = ep.world.bolts()[0].break_loose_nm;
+    let goal = ep.goal(
+        PrimitiveKind::Disassemble,
+        target,
+        DisassembleParams::default().encode(),
+    );
+    let r = ep.run(goal, 30_000);
+    assert_eq!(r.outcome(), Ok(PrimitiveOutcome::Succeeded));
+    let bolt = &ep.world.bolts()[0];
+    assert_eq!(bolt.phase, BoltPhase::Out, "rise {:.2} mm", bolt.rise * 1e3);
+    assert_eq!(bolt.camouts, 0);
+    // The state is measured before the step in which the bolt lets go: within 5%.
+    assert!(
+        r.max_spindle_torque > 0.95 * break_loose,
+        "broke loose at {:.1} Nm, below its {:.1} Nm",
+        r.max_spindle_torque,
+        break_loose
+    );
+    // Lifted off: the socket mouth is above the bolt's head now.
+    let tip = ep.world.socket_tip_pose().translation.z;
+    assert!(tip > bolt.head_top().z + 0.01, "did not retract");
+    assert!(ep.world.verdict().target_out);
+    assert!(!ep.world.verdict().arm_pack_collision);
+    assert_eq!(ep.safety.fault(), None);
+}
+
+#[test]
+fn a_feed_20_percent_off_the_pitch_is_caught_as_cam_out() {
+    for ratio in [1.2, 0.8] {
+        let (mut ep, target) = seated(1);
+        assert_eq!(
+            disassemble(&mut ep, target, ratio),
+            PrimitiveOutcome::CamOut,
+            "feed ratio {ratio}"
+        );
+        let bolt = &ep.world.bolts()[0];
+        assert!(
+            bolt.camouts >= 1,
+            "the world saw no cam-out at ratio {ratio}"
+        );
+        assert_ne!(bolt.phase, BoltPhase::Out);
+    }
+}
+
+#[test]
+#[ignore]
+fn trace_disassemble() {
+    use shared_types::primitive_params::DisassembleParams;
+    let mut ep = SimEpisode::new("accurate", 1);
+    let target = ep.coarse();
+    assert_eq!(approach(&mut ep, target), PrimitiveOutcome::Succeeded);
+    assert_eq!(insert(&mut ep, target), PrimitiveOutcome::Succeeded);
+    let goal = ep.goal(
+        PrimitiveKind::Disassemble,
+        target,
+        DisassembleParams::default().encode(),
+    );
+    let mut pending = Some(goal);
+    for i in 0..9000 {
+        let r = ep.step(pending.take().as_ref());
+        if i % 50 == 0 || r.iter().any(|r| r.is_some()) {
+            let t = ep.world.truth();
+            let b = &t.bolts[0];
+            let tip = ep.world.socket_tip_pose();
+            let axis = tip.rotation * glamx::DVec3::Z;
+            let a = ep.runner.last_action().expect("acted");
+            let s = ep.world.measure(0);
+            let q = rt_controller::model::JointVector::from(s.q);
+            let model_tip = ep.model.link_poses(&q).tip;
+            let e = a.target.pose.translation.vector - model_tip.translation.vector;
+            eprintln!(
+                "{i}: lat {:.2} mm rise {:.2} mm {:?} ctrl err [{:.2} {:.2} {:.2}] mm axis [{:.4} {:.4}] model-sim tip [{:.2} {:.2}] mm q7 {:.3}",
+                ep.lateral_error() * 1e3,
+                b.rise * 1e3,
+                b.contact,
+                e.x * 1e3,
+                e.y * 1e3,
+                e.z * 1e3,
+                axis.x,
+                axis.y,
+                (model_tip.translation.x - tip.translation.x) * 1e3,
+                (model_tip.translation.y - tip.translation.y) * 1e3,
+                s.q[6],
+            );
+            eprintln!(
+                "   contacts {:?} qd {:?}",
+                t.contacts,
+                s.qd.map(|v| (v * 100.0).round() / 100.0)
+            );
+        }
+        if r.iter().any(|r| r.is_some()) {
+            break;
+        }
+    }
 }

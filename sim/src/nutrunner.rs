@@ -78,7 +78,11 @@ impl Default for NutrunnerSpec {
             tilt_tolerance_deg: 5.0,
             pocket_depth_m: 4.0e-3,
             axial_stiffness_n_per_m: 2.0e4,
-            camout_force_n: 40.0,
+            // A slip-fit socket on a head that turns in its thread holds little axially: about
+            // 0.75 mm of float-spring travel (15 N) pulls it off or lets the rising head push
+            // it off, so a feed 20% off the pitch cams out well before the thread is out,
+            // while a pitch-matched one never comes near.
+            camout_force_n: 15.0,
             contact_stiffness_n_per_m: 5.0e4,
             contact_damping_n_s_per_m: 100.0,
             friction: 0.3,

@@ -39,18 +39,17 @@ const FREE_TICKS: u32 = 40;
 const OUT_MARGIN: f64 = 0.0008;
 
 /// The gains of the feed: stiff along the tool axis so the socket follows its target with the
-/// head (a mismatched feed then loads the socket and cams it out, as on a real tool), soft
-/// across it so the socket's compliance keeps it centred; the axial integral removes the
-/// model's weight error.
-/// The roll about the tool axis is held stiffly too: the spindle's reaction torque acts on
-/// the housing, and the wrist must carry it.
+/// head (a mismatched feed then loads the socket and cams it out, as on a real tool); across
+/// it the motion gains hold the axis where Insert seated it (the socket's compliance takes
+/// the rest); the axial integral removes the model's weight error. The roll about the tool axis keeps the motion gains: stiffer, it
+/// couples through the (not dynamically consistent) null-space term into an oscillation of
+/// the four near-vertical joints once the bolt turns.
 fn feed_gains() -> ImpedanceGains {
     let motion = ImpedanceGains::default();
     ImpedanceGains {
         k_pos: [motion.k_pos[0], motion.k_pos[1], 15_000.0],
         d_pos: [motion.d_pos[0], motion.d_pos[1], 250.0],
         ki_pos: [0.0, 0.0, 20_000.0],
-        k_rot: [motion.k_rot[0], motion.k_rot[1], 400.0],
         ..motion
     }
 }
