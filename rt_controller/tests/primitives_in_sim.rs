@@ -1,11 +1,13 @@
 //! Each primitive in the simulator's world: it succeeds from the situation it is for and fails
 //! with a reason, never a hang, where it cannot. Insert never sends more than 5 Nm.
-//! (Disassemble, Mate and Push in the world are not covered yet.)
+//! Perception is the harness's oracle (the true bolt and obstacles): these judge control.
 
 mod common;
 
 use common::sim_episode::SimEpisode;
-use shared_types::primitive_params::{ApproachParams, DisassembleParams, InsertParams};
+use shared_types::primitive_params::{
+    ApproachParams, DisassembleParams, InsertParams, MateParams, PushParams,
+};
 use shared_types::{Pose, PrimitiveKind, PrimitiveOutcome};
 use sim::bolt::BoltPhase;
 
@@ -161,53 +163,88 @@ fn a_feed_20_percent_off_the_pitch_is_caught_as_cam_out() {
 }
 
 #[test]
-#[ignore]
-fn trace_disassemble() {
-    use shared_types::primitive_params::DisassembleParams;
-    let mut ep = SimEpisode::new("accurate", 1);
+fn mate_centres_the_tool_on_the_bolt_it_sees_and_insert_then_seats() {
+    let mut ep = SimEpisode::new("accurate", 2);
+    let mut target = ep.coarse();
+    // A coarse pose 4 mm off: Insert from it could never engage.
+    target.position[0] += 0.003;
+    target.position[1] -= 0.0025;
+    assert_eq!(approach(&mut ep, target), PrimitiveOutcome::Succeeded);
+    assert!(ep.lateral_error() > 3e-3);
+    let (outcome, r) = ep.primitive(PrimitiveKind::Mate, target, MateParams::default().encode());
+    assert_eq!(outcome, PrimitiveOutcome::Succeeded);
+    let tolerance = MateParams::default().tolerance_m;
+    assert!(
+        ep.lateral_error() < tolerance + 2e-4,
+        "mated {:.2} mm off the axis",
+        ep.lateral_error() * 1e3
+    );
+    assert!(r.ticks_taken < 5000, "mating took {} ticks", r.ticks_taken);
+    assert_eq!(insert(&mut ep, target), PrimitiveOutcome::Succeeded);
+    assert_insert_limit(&ep);
+}
+
+#[test]
+fn mate_without_a_bolt_in_view_fails_with_target_not_seen() {
+    let mut ep = SimEpisode::new("accurate", 2);
     let target = ep.coarse();
     assert_eq!(approach(&mut ep, target), PrimitiveOutcome::Succeeded);
-    assert_eq!(insert(&mut ep, target), PrimitiveOutcome::Succeeded);
-    let goal = ep.goal(
-        PrimitiveKind::Disassemble,
-        target,
-        DisassembleParams::default().encode(),
-    );
-    let mut pending = Some(goal);
-    for i in 0..9000 {
-        let r = ep.step(pending.take().as_ref());
-        if i % 50 == 0 || r.iter().any(|r| r.is_some()) {
-            let t = ep.world.truth();
-            let b = &t.bolts[0];
-            let tip = ep.world.socket_tip_pose();
-            let axis = tip.rotation * glamx::DVec3::Z;
-            let a = ep.runner.last_action().expect("acted");
-            let s = ep.world.measure(0);
-            let q = rt_controller::model::JointVector::from(s.q);
-            let model_tip = ep.model.link_poses(&q).tip;
-            let e = a.target.pose.translation.vector - model_tip.translation.vector;
-            eprintln!(
-                "{i}: lat {:.2} mm rise {:.2} mm {:?} ctrl err [{:.2} {:.2} {:.2}] mm axis [{:.4} {:.4}] model-sim tip [{:.2} {:.2}] mm q7 {:.3}",
-                ep.lateral_error() * 1e3,
-                b.rise * 1e3,
-                b.contact,
-                e.x * 1e3,
-                e.y * 1e3,
-                e.z * 1e3,
-                axis.x,
-                axis.y,
-                (model_tip.translation.x - tip.translation.x) * 1e3,
-                (model_tip.translation.y - tip.translation.y) * 1e3,
-                s.q[6],
-            );
-            eprintln!(
-                "   contacts {:?} qd {:?}",
-                t.contacts,
-                s.qd.map(|v| (v * 100.0).round() / 100.0)
-            );
+    ep.see_bolt = false;
+    let (outcome, _) = ep.primitive(PrimitiveKind::Mate, target, MateParams::default().encode());
+    assert_eq!(outcome, PrimitiveOutcome::TargetNotSeen);
+}
+
+#[test]
+fn push_clears_the_zone_around_the_bolt_without_touching_it() {
+    // Seeds of the obstacle scenario whose block lands inside the clearance zone.
+    let clearance = PushParams::default().clearance_radius_m;
+    let mut cleared = 0;
+    for seed in 1..=6 {
+        let mut ep = SimEpisode::new("obstacle", seed);
+        let truth = ep.world.truth();
+        let head = truth.bolts[truth.target_bolt].head_top;
+        let radius = ep.world.scenario().obstacles[0].footprint_radius();
+        let gap = |ep: &SimEpisode| {
+            let o = ep.world.truth().obstacles[0].pose.position;
+            (o[0] - head[0]).hypot(o[1] - head[1]) - radius
+        };
+        if gap(&ep) >= clearance {
+            continue;
         }
-        if r.iter().any(|r| r.is_some()) {
-            break;
-        }
+        let target = ep.true_bolt();
+        assert_eq!(approach(&mut ep, target), PrimitiveOutcome::Succeeded);
+        let touched = ep.bolt_touched_ticks;
+        let (outcome, _) =
+            ep.primitive(PrimitiveKind::Push, target, PushParams::default().encode());
+        assert_eq!(outcome, PrimitiveOutcome::Succeeded, "seed {seed}");
+        assert!(
+            gap(&ep) >= clearance,
+            "seed {seed}: block {:.1} mm into the zone",
+            (clearance - gap(&ep)) * 1e3
+        );
+        assert_eq!(
+            ep.bolt_touched_ticks, touched,
+            "seed {seed}: the socket touched the bolt"
+        );
+        assert!(!ep.world.verdict().arm_pack_collision, "seed {seed}");
+        cleared += 1;
     }
+    assert!(
+        cleared >= 2,
+        "only {cleared} seeds put the block in the zone"
+    );
+}
+
+#[test]
+fn push_gives_up_on_an_obstacle_that_does_not_move() {
+    let mut ep = SimEpisode::new("accurate", 1);
+    let target = ep.true_bolt();
+    // Perception keeps reporting a block 12 mm from the bolt that no sweep can move.
+    let p = target.position;
+    ep.phantom_obstacle = Some([p[0] + 0.012, p[1], p[2] + 0.005]);
+    assert_eq!(approach(&mut ep, target), PrimitiveOutcome::Succeeded);
+    let params = PushParams::default();
+    let (outcome, _) = ep.primitive(PrimitiveKind::Push, target, params.encode());
+    assert_eq!(outcome, PrimitiveOutcome::ObstacleNotCleared);
+    assert_eq!(ep.bolt_touched_ticks, 0, "the sweeps touched the bolt");
 }

@@ -26,20 +26,27 @@ pub struct Approach {
 }
 
 impl Approach {
-    /// Starts towards the hover pose above `bolt` (a bolt pose: head top, z out of the hole).
-    pub fn start(&mut self, t: &Tick, bolt: &Isometry3<f64>, params: ApproachParams) {
+    /// Starts from the held pose `from` towards the hover pose above `bolt` (a bolt pose:
+    /// head top, z out of the hole).
+    pub fn start(
+        &mut self,
+        t: &Tick,
+        from: &Isometry3<f64>,
+        bolt: &Isometry3<f64>,
+        params: ApproachParams,
+    ) {
         let up = z_axis(bolt);
         let head = Point3::from(bolt.translation.vector);
-        let hover = pose_above(&head, &up, params.hover_m, &t.tool.rotation);
-        let height = (t.position() - head.coords).dot(&up);
-        let mut lift = t.tool;
+        let hover = pose_above(&head, &up, params.hover_m, &from.rotation);
+        let height = (from.translation.vector - head.coords).dot(&up);
+        let mut lift = *from;
         lift.translation.vector += up * (params.hover_m - height).max(0.0);
         lift.rotation = hover.rotation;
         let limits = MotionLimits::default();
         if height < params.hover_m {
-            self.motion.start(t.tick, t.tool, &[lift, hover], limits);
+            self.motion.start(t.tick, *from, &[lift, hover], limits);
         } else {
-            self.motion.start(t.tick, t.tool, &[hover], limits);
+            self.motion.start(t.tick, *from, &[hover], limits);
         }
         self.params = Some(params);
         self.settled.reset();

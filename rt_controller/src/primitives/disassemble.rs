@@ -81,10 +81,11 @@ pub struct Disassemble {
 const RELEASE_S: f64 = 0.2;
 
 impl Disassemble {
-    /// Starts unscrewing the bolt the socket is seated on.
-    pub fn start(&mut self, t: &Tick, params: DisassembleParams) {
+    /// Starts unscrewing the bolt the socket is seated on, from where the tool is, with the
+    /// held pose `from`'s orientation (the held position may press on the head).
+    pub fn start(&mut self, t: &Tick, from: &Isometry3<f64>, params: DisassembleParams) {
         self.params = Some(params);
-        self.start = t.tool;
+        self.start = Isometry3::from_parts(t.tool.translation, from.rotation);
         self.start_angle = t.state.spindle_angle;
         self.started = t.tick;
         self.phase = 0;
@@ -142,10 +143,10 @@ impl Disassemble {
                 return (action, Progress::Done(outcome));
             }
             self.phase = 3;
-            let mut up = t.tool;
+            let mut up = self.hold.pose;
             up.translation.vector -= axis * p.retract_m;
             self.retract
-                .start(t.tick, t.tool, &[up], MotionLimits::default());
+                .start(t.tick, self.hold.pose, &[up], MotionLimits::default());
             let progress = Progress::Running {
                 fraction: 0.9,
                 phase: 3,

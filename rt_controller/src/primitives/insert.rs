@@ -94,12 +94,18 @@ pub struct Insert {
 }
 
 impl Insert {
-    /// Starts descending from where the tool is, towards the bolt of pose `bolt`.
-    pub fn start(&mut self, t: &Tick, bolt: &Isometry3<f64>, params: InsertParams) {
+    /// Starts descending from the held pose `from`, towards the bolt of pose `bolt`.
+    pub fn start(
+        &mut self,
+        t: &Tick,
+        from: &Isometry3<f64>,
+        bolt: &Isometry3<f64>,
+        params: InsertParams,
+    ) {
         self.params = Some(params);
         self.head = Point3::from(bolt.translation.vector);
         self.up = z_axis(bolt);
-        self.target = t.tool;
+        self.target = *from;
         self.phase = 0;
         self.stalled.reset();
         self.seated.reset();

@@ -20,11 +20,13 @@ use crate::trajectory::MotionLimits;
 
 /// Fresh beliefs without a bolt that end the primitive.
 const MAX_UNSEEN: u32 = 3;
-/// Position error and speed below which the tool is at rest for a look, m and m/s.
-const REST_ERROR: f64 = 0.0002;
-const REST_SPEED: f64 = 0.002;
+/// Position error and speed below which the tool is at rest for a look, m and m/s. The look
+/// is placed by the tool pose of its frame, so the tool need not sit exactly on its target
+/// (joint friction makes the hold hunt by a few tenths of a millimetre).
+const REST_ERROR: f64 = 0.001;
+const REST_SPEED: f64 = 0.01;
 /// Ticks at rest before looking.
-const SETTLE_TICKS: u32 = 60;
+const SETTLE_TICKS: u32 = 30;
 
 /// Slow, short moves: the correction is millimetres.
 fn limits() -> MotionLimits {
@@ -51,13 +53,19 @@ pub struct Mate {
 }
 
 impl Mate {
-    /// Starts from where the tool is; `bolt` gives the bolt axis (its pose is only coarse).
-    pub fn start(&mut self, t: &Tick, bolt: &Isometry3<f64>, params: MateParams) {
+    /// Starts from the held pose `from`; `bolt` gives the bolt axis (its pose is only coarse).
+    pub fn start(
+        &mut self,
+        t: &Tick,
+        from: &Isometry3<f64>,
+        bolt: &Isometry3<f64>,
+        params: MateParams,
+    ) {
         self.params = Some(params);
         self.up = z_axis(bolt);
-        self.hold = Some(TaskTarget::hold(t.tool));
+        self.hold = Some(TaskTarget::hold(*from));
         self.phase = 1;
-        self.motion.start(t.tick, t.tool, &[], limits());
+        self.motion.start(t.tick, *from, &[], limits());
         self.corrections = 0;
         self.unseen = 0;
         self.settled.reset();
@@ -115,8 +123,8 @@ impl Mate {
         }
         self.corrections += 1;
         let head = Point3::from(tool_then.transform_point(&Point3::from(offset)));
-        let hover = pose_above(&head, &self.up, p.hover_m, &t.tool.rotation);
         let from = self.hold.map_or(t.tool, |h| h.pose);
+        let hover = pose_above(&head, &self.up, p.hover_m, &from.rotation);
         self.motion.start(t.tick, from, &[hover], limits());
         self.settled.reset();
         self.phase = 1;

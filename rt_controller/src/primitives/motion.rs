@@ -48,7 +48,7 @@ impl Motion {
         self.segment = 0;
         self.segment_start = tick;
         self.limits = limits;
-        let first = self.waypoints.first().copied().unwrap_or(from);
+        let first = self.waypoints[..self.len].first().copied().unwrap_or(from);
         self.traj.retarget(from, first, &limits);
     }
 
@@ -111,5 +111,19 @@ mod tests {
         let end = m.sample(tick).pose.translation.vector;
         assert!((end - c.translation.vector).norm() < 1e-9);
         assert!((m.fraction(tick) - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn no_waypoints_holds_the_start_even_after_a_longer_motion() {
+        let a = Isometry3::translation(0.5, 0.0, 0.3);
+        let b = Isometry3::translation(0.6, 0.1, 0.4);
+        let mut m = Motion::default();
+        m.start(0, a, &[b], MotionLimits::default());
+        m.start(10, a, &[], MotionLimits::default());
+        for tick in [10, 20, 500, 5000] {
+            let p = m.sample(tick).pose.translation.vector;
+            assert!((p - a.translation.vector).norm() < 1e-12, "moved at {tick}");
+        }
+        assert!(m.finished(30));
     }
 }

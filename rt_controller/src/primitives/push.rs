@@ -72,18 +72,25 @@ pub struct Push {
 }
 
 impl Push {
-    /// Starts above the bolt of pose `bolt` (the pose Approach or Mate reached: the tool is
-    /// expected above it).
-    pub fn start(&mut self, t: &Tick, bolt: &Isometry3<f64>, params: PushParams) {
+    /// Starts from the held pose `from`, above the bolt of pose `bolt` (where Approach or Mate
+    /// left the tool).
+    pub fn start(
+        &mut self,
+        t: &Tick,
+        from: &Isometry3<f64>,
+        bolt: &Isometry3<f64>,
+        params: PushParams,
+    ) {
         self.params = Some(params);
         self.up = z_axis(bolt);
         // The head is where the tool axis meets the bolt's head-top plane: after Mate that is
         // better than the coarse pose.
         let top = bolt.translation.vector;
-        let height = (t.position() - top).dot(&self.up);
-        self.head = Point3::from(t.position() - self.up * height);
-        self.above = pose_above(&self.head, &self.up, params.hover_m, &t.tool.rotation);
-        self.motion.start(t.tick, t.tool, &[self.above], limits());
+        let at = from.translation.vector;
+        let height = (at - top).dot(&self.up);
+        self.head = Point3::from(at - self.up * height);
+        self.above = pose_above(&self.head, &self.up, params.hover_m, &from.rotation);
+        self.motion.start(t.tick, *from, &[self.above], limits());
         self.phase = 1;
         self.sweeps = 0;
         self.settled.reset();

@@ -116,6 +116,9 @@ impl PrimitiveRunner {
     fn begin(&mut self, goal: &PrimitiveGoal, t: &Tick) -> Result<PrimitiveKind, GoalError> {
         let kind = goal.kind().map_err(|_| GoalError::Kind)?;
         let bolt = bolt_pose(&goal.target);
+        // Primitives start from the pose being held, not the measured one: the held target's
+        // orientation carries the steady-state error that holds the tool against gravity.
+        let from = self.last.map_or(t.tool, |a| a.target.pose);
         if !(bolt.translation.vector.iter().all(|v| v.is_finite())
             && bolt.rotation.coords.iter().all(|v| v.is_finite()))
         {
@@ -124,23 +127,23 @@ impl PrimitiveRunner {
         match kind {
             PrimitiveKind::Approach => {
                 let p = ApproachParams::decode(&goal.params)?;
-                self.approach.start(t, &bolt, p);
+                self.approach.start(t, &from, &bolt, p);
             }
             PrimitiveKind::Mate => {
                 let p = MateParams::decode(&goal.params)?;
-                self.mate.start(t, &bolt, p);
+                self.mate.start(t, &from, &bolt, p);
             }
             PrimitiveKind::Push => {
                 let p = PushParams::decode(&goal.params)?;
-                self.push.start(t, &bolt, p);
+                self.push.start(t, &from, &bolt, p);
             }
             PrimitiveKind::Insert => {
                 let p = InsertParams::decode(&goal.params)?;
-                self.insert.start(t, &bolt, p);
+                self.insert.start(t, &from, &bolt, p);
             }
             PrimitiveKind::Disassemble => {
                 let p = DisassembleParams::decode(&goal.params)?;
-                self.disassemble.start(t, p);
+                self.disassemble.start(t, &from, p);
             }
         }
         Ok(kind)

@@ -40,6 +40,15 @@ pub struct SimEpisode {
     pub offset_bias: [f64; 2],
     /// Whether the oracle reports obstacles.
     pub see_obstacles: bool,
+    /// Whether the oracle sees the bolt.
+    pub see_bolt: bool,
+    /// An obstacle the oracle reports at this world position whatever happens (a 20 mm cube
+    /// that nothing can move).
+    pub phantom_obstacle: Option<[f64; 3]>,
+    /// The runner's last feedback.
+    pub feedback: Option<shared_types::PrimitiveFeedback>,
+    /// Ticks on which the socket touched the target bolt's head (resting or engaged).
+    pub bolt_touched_ticks: u64,
     /// Largest spindle torque sent in torque mode during Insert, Nm.
     pub max_insert_command: f64,
     /// Ticks on which Insert sent a velocity-mode spindle command.
@@ -72,6 +81,10 @@ impl SimEpisode {
             next_goal: 1,
             offset_bias: [0.0; 2],
             see_obstacles: true,
+            see_bolt: true,
+            bolt_touched_ticks: 0,
+            feedback: None,
+            phantom_obstacle: None,
             max_insert_command: 0.0,
             insert_velocity_ticks: 0,
         }
@@ -122,6 +135,9 @@ impl SimEpisode {
             local.z,
         ];
         b.bolt_offset_std = [2e-4; 3];
+        if !self.see_bolt {
+            b.flags |= belief_flags::NO_BOLT;
+        }
         if self.see_obstacles {
             let mut n = 0;
             for (o, spec) in truth.obstacles.iter().zip(&self.world.scenario().obstacles) {
@@ -136,6 +152,15 @@ impl SimEpisode {
                 b.obstacles[n] = ObstacleEstimate {
                     position: [c.x, c.y, c.z],
                     half_extent: [r / 2f64.sqrt(), r / 2f64.sqrt(), h],
+                    position_std: [1e-3; 3],
+                };
+                n += 1;
+            }
+            if let (Some(w), true) = (self.phantom_obstacle, n < MAX_OBSTACLES) {
+                let c = tool.inverse_transform_point(&Point3::from(w));
+                b.obstacles[n] = ObstacleEstimate {
+                    position: [c.x, c.y, c.z],
+                    half_extent: [0.01; 3],
                     position_std: [1e-3; 3],
                 };
                 n += 1;
@@ -164,6 +189,9 @@ impl SimEpisode {
             history: &self.history,
         };
         let out = self.runner.tick(&t, goal, &self.model, &poses, &q, &qd);
+        if out.feedback.is_some() {
+            self.feedback = out.feedback;
+        }
         let gravity: [f64; 7] = self.model.gravity_torques(&poses).into();
         let tip: [f64; 3] = tool.translation.vector.into();
         let cmd = self
@@ -183,6 +211,10 @@ impl SimEpisode {
         let camera_tick = self.tick.is_multiple_of(CAMERA_TICKS);
         self.world.apply(&cmd);
         self.world.step();
+        let truth = self.world.truth();
+        if truth.bolts[truth.target_bolt].contact != sim::bolt::SocketContact::Free {
+            self.bolt_touched_ticks += 1;
+        }
         if camera_tick {
             self.belief = Some(self.oracle_belief(&tool));
         }
