@@ -1,21 +1,33 @@
 //! The loop: wake on each `RobotState`, answer with the `JointCommand` of the same tick.
 //!
 //! Driven purely by the arrival of state, so it cannot tell a lock-step simulator from a
-//! robot driver on its own clock.
+//! robot driver on its own clock. Each tick it also takes the newest belief from perception
+//! and at most one new primitive goal, and publishes the goal's feedback and result before
+//! the command, so a robot side that holds its next tick for the planner (lock-step) sees the
+//! result when the command arrives.
 
 use std::time::Duration;
 
 use services::clock::{monotonic_ns, since_ns};
 use services::process::{BodyError, ProcessContext};
 use services::{EpisodeFollower, LatencyHistogram, topics};
-use shared_types::NUM_JOINTS;
 
-use crate::joint_hold::JointHold;
-use crate::model::{JointVector, RobotModel};
-use crate::safety::{SafetyLayer, SafetyLimits, SpindleDuty};
+use crate::controller::Controller;
+use crate::model::RobotModel;
 
 /// Longest sleep between checks for a stop request or the end of the episode.
 const WAIT_SLICE: Duration = Duration::from_millis(50);
+
+/// Hands every belief waiting on the bus to the controller (the newest wins).
+fn take_beliefs(
+    rx: &services::Receiver<shared_types::PredicateBelief>,
+    controller: &mut Controller,
+) -> Result<(), services::RecvError> {
+    while let Some(b) = rx.try_recv()? {
+        controller.observe(&b);
+    }
+    Ok(())
+}
 
 /// Runs the control loop until the episode ends, a stop is requested, or the robot side is
 /// lost (then it returns the error naming it; without commands the robot side brakes).
@@ -26,16 +38,18 @@ pub fn run(
     startup: Duration,
 ) -> Result<(), BodyError> {
     let p = &ctx.participant;
+    // Goals and beliefs may come later (or never, without a planner): not waited for.
+    let goal_rx = p.receiver(&topics::PRIMITIVE_GOAL)?;
+    let belief_rx = p.receiver(&topics::BELIEF)?;
+    let mut feedback_tx = p.sender(&topics::PRIMITIVE_FEEDBACK)?;
+    let mut result_tx = p.sender(&topics::PRIMITIVE_RESULT)?;
     let state_rx = p.receiver(&topics::ROBOT_STATE)?;
     // Inputs connected before outputs exist: the robot side starts when it sees our outputs.
     state_rx.connect(startup, &ctx.stop)?;
     let mut cmd_tx = p.sender(&topics::ROBOT_COMMAND)?;
     let mut follower = EpisodeFollower::new(p, &ctx.stop, peer_timeout, startup)?;
 
-    let mut law = JointHold::default();
-    // Stop damping bounded by the inertia of the zero posture, where the stretched arm's
-    // inertia about the base axis is least.
-    let mut safety = SafetyLayer::new(SafetyLimits::from_model(model, &JointVector::zeros()));
+    let mut controller = Controller::new(model.clone());
     let mut state_hop = LatencyHistogram::new("state->controller");
     let mut compute = LatencyHistogram::new("controller compute");
     // Time between consecutive states: the loop's period as the robot side drives it.
@@ -44,6 +58,7 @@ pub fn run(
     let mut ticks = 0u64;
     let mut last_tick = None;
     let mut out_of_order = 0u64;
+    let (mut goals, mut results) = (0u64, 0u64);
 
     let result: Result<(), BodyError> = loop {
         match state_rx.recv_timeout(WAIT_SLICE) {
@@ -56,13 +71,30 @@ pub fn run(
                 last_wake = Some(woke);
                 follower.heard();
                 let t0 = monotonic_ns();
-                let poses = model.link_poses(&JointVector::from(state.q));
-                let gravity: [f64; NUM_JOINTS] = model.gravity_torques(&poses).into();
-                let tip: [f64; 3] = poses.tip.translation.vector.into();
-                let request = law.command(&state, &gravity);
-                let cmd = safety.filter(&state, &request, &gravity, &tip, SpindleDuty::Normal);
+                if let Err(e) = take_beliefs(&belief_rx, &mut controller) {
+                    break Err(e.into());
+                }
+                let goal = match goal_rx.try_recv() {
+                    Ok(g) => g,
+                    Err(e) => break Err(e.into()),
+                };
+                goals += u64::from(goal.is_some());
+                let out = controller.tick(&state, goal.as_ref());
                 compute.record_ns(since_ns(t0));
-                if let Err(e) = cmd_tx.send(&cmd) {
+                let mut sent = Ok(());
+                for r in out.results.iter().flatten() {
+                    results += 1;
+                    sent = sent.and_then(|()| result_tx.send(r));
+                }
+                if let Err(e) = sent {
+                    break Err(e.into());
+                }
+                if let Some(f) = &out.feedback
+                    && let Err(e) = feedback_tx.send(f)
+                {
+                    break Err(e.into());
+                }
+                if let Err(e) = cmd_tx.send(&out.command) {
                     break Err(e.into());
                 }
                 if last_tick.is_some_and(|t| state.header.tick <= t) {
@@ -83,6 +115,9 @@ pub fn run(
     let r = &mut ctx.report;
     r.count("ticks", ticks);
     r.count("out_of_order_states", out_of_order);
+    r.count("goals", goals);
+    r.count("results", results);
+    let safety = controller.safety();
     let n = safety.interventions();
     r.count("safety_torque_clamped", n.torque_clamped);
     r.count("safety_rate_limited", n.torque_rate_limited);

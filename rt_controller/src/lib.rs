@@ -2,8 +2,8 @@
 //! and the robot model it computes with.
 
 pub mod control_loop;
+pub mod controller;
 pub mod impedance;
-pub mod joint_hold;
 pub mod model;
 pub mod primitives;
 pub mod safety;

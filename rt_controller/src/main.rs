@@ -26,6 +26,9 @@ struct Cli {
     /// The arm's URDF (the robot side must simulate or be this arm).
     #[arg(long, default_value = concat!(env!("CARGO_MANIFEST_DIR"), "/../sim/assets/xmate7.urdf"))]
     urdf: std::path::PathBuf,
+    /// The URDF link the primitives servo: the socket mouth, z along the spindle.
+    #[arg(long, default_value = "tool_tip")]
+    tip: String,
 }
 
 #[derive(Debug, Subcommand)]
@@ -50,7 +53,7 @@ fn main() -> ExitCode {
     }
     let startup = Duration::from_millis(cli.startup_timeout_ms);
     services::process::run("rt_controller", &cli.common, |ctx| {
-        let model = rt_controller::model::RobotModel::load(&cli.urdf, None)?;
+        let model = rt_controller::model::RobotModel::load(&cli.urdf, Some(&cli.tip))?;
         rt_controller::control_loop::run(ctx, &model, cli.common.peer_timeout(), startup)
     })
 }

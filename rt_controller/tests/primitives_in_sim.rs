@@ -88,7 +88,7 @@ fn accurate_pose_approach_then_insert_seats_the_socket_within_5_nm() {
     let v = ep.world.verdict();
     assert!(!v.arm_pack_collision, "the arm touched the pack");
     assert!(!v.joint_limit_exceeded);
-    assert_eq!(ep.safety.fault(), None);
+    assert_eq!(ep.controller.safety().fault(), None);
 }
 
 #[test]
@@ -112,7 +112,7 @@ fn a_goal_with_a_bad_parameter_is_refused_at_once() {
     let goal = ep.goal(PrimitiveKind::Insert, target, p);
     let r = ep.run(goal, 10);
     assert_eq!(r.outcome(), Ok(PrimitiveOutcome::InvalidGoal));
-    assert_eq!(ep.runner.running(), None);
+    assert_eq!(ep.controller.runner().running(), None);
 }
 
 #[test]
@@ -141,7 +141,7 @@ fn a_pitch_matched_disassemble_removes_the_bolt() {
     assert!(tip > bolt.head_top().z + 0.01, "did not retract");
     assert!(ep.world.verdict().target_out);
     assert!(!ep.world.verdict().arm_pack_collision);
-    assert_eq!(ep.safety.fault(), None);
+    assert_eq!(ep.controller.safety().fault(), None);
 }
 
 #[test]

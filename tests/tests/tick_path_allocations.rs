@@ -1,5 +1,6 @@
-//! The 1 kHz path allocates nothing of its own: a tick's worth of bus traffic, robot model,
-//! control law and safety layer, repeated 10,000 times, under a counting allocator.
+//! The 1 kHz path allocates nothing of its own: a tick's worth of bus traffic and the
+//! controller's tick (robot model, primitive runner with a goal starting part-way, control
+//! law, safety layer), repeated 10,000 times, under a counting allocator.
 //!
 //! iceoryx2 0.10 itself makes exactly one small heap allocation per loaned sample (an `Rc`
 //! around the sample's shared state, in `SampleMutUninit::new`); there is no public API that
@@ -12,11 +13,11 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Duration;
 
 use iceoryx2::prelude::*;
-use rt_controller::joint_hold::JointHold;
-use rt_controller::model::{JointVector, RobotModel};
-use rt_controller::safety::{SafetyLayer, SafetyLimits, SpindleDuty};
+use rt_controller::controller::Controller;
+use rt_controller::model::RobotModel;
 use services::{Instance, LatencyHistogram, Participant, topics};
-use shared_types::{NUM_JOINTS, RobotState};
+use shared_types::primitive_params::ApproachParams;
+use shared_types::{Header, NUM_JOINTS, Pose, PrimitiveGoal, PrimitiveKind, RobotState};
 use system_tests::unique_instance;
 
 struct Counting;
@@ -103,18 +104,27 @@ fn ten_thousand_ticks_of_send_receive_and_control_allocate_nothing_of_their_own(
     let cmd_rx = robot.receiver(&topics::ROBOT_COMMAND).unwrap();
     let state_rx = controller.receiver(&topics::ROBOT_STATE).unwrap();
     let mut cmd_tx = controller.sender(&topics::ROBOT_COMMAND).unwrap();
-    let mut law = JointHold::default();
     let urdf = concat!(env!("CARGO_MANIFEST_DIR"), "/../sim/assets/xmate7.urdf");
-    let model = RobotModel::load(urdf, None).unwrap();
-    let limits = model.limits();
-    let mut safety = SafetyLayer::new(SafetyLimits::from_drives(
-        limits.effort.into(),
-        limits.velocity.into(),
-    ));
+    let model = RobotModel::load(urdf, Some("tool_tip")).unwrap();
+    let mut controller = Controller::new(model);
+    let q0 = [0.0, 0.5252, 0.0, 1.5316, 0.0, 1.0848, 0.0];
+    // A goal arrives half-way through the measured ticks: starting it allocates nothing.
+    let approach = PrimitiveGoal {
+        header: Header::default(),
+        goal_id: 1,
+        target: Pose {
+            position: [0.5, 0.02, 0.12],
+            rotation: [1.0, 0.0, 0.0, 0.0],
+        },
+        params: ApproachParams::default().encode(),
+        timeout_ms: 100_000,
+        kind: PrimitiveKind::Approach.to_raw(),
+        bolt_index: 0,
+    };
     let mut hop = LatencyHistogram::new("hop");
 
     let mut tick_once = |tick: u64| {
-        let mut state = RobotState::at_rest(tick, [0.1; NUM_JOINTS]);
+        let mut state = RobotState::at_rest(tick, q0);
         state.q[2] += tick as f64 * 1e-6;
         state_tx.send(&state).unwrap();
         let got = state_rx
@@ -122,12 +132,9 @@ fn ten_thousand_ticks_of_send_receive_and_control_allocate_nothing_of_their_own(
             .unwrap()
             .unwrap();
         hop.record_ns(services::clock::since_ns(got.header.stamp_ns));
-        let poses = model.link_poses(&JointVector::from(got.q));
-        let gravity: [f64; NUM_JOINTS] = model.gravity_torques(&poses).into();
-        let tip: [f64; 3] = poses.tip.translation.vector.into();
-        let request = law.command(&got, &gravity);
-        let cmd = safety.filter(&got, &request, &gravity, &tip, SpindleDuty::Normal);
-        cmd_tx.send(&cmd).unwrap();
+        let goal = (tick == 5_000).then_some(&approach);
+        let out = controller.tick(&got, goal);
+        cmd_tx.send(&out.command).unwrap();
         let back = cmd_rx
             .recv_timeout(Duration::from_secs(1))
             .unwrap()
@@ -148,4 +155,9 @@ fn ten_thousand_ticks_of_send_receive_and_control_allocate_nothing_of_their_own(
         allocated as i64 - upstream as i64
     );
     assert_eq!(hop.count(), 100 + ticks);
+    assert_eq!(
+        controller.runner().running().map(|(_, id)| id),
+        Some(1),
+        "the goal was not running"
+    );
 }

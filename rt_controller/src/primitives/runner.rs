@@ -103,6 +103,11 @@ impl PrimitiveRunner {
         }
     }
 
+    /// Keeps the arm's redundancy near `posture` from now on.
+    pub fn set_posture(&mut self, posture: JointVector) {
+        self.law.posture = posture;
+    }
+
     /// The kind and id of the running goal.
     pub fn running(&self) -> Option<(PrimitiveKind, u64)> {
         self.active.map(|a| (a.kind, a.goal_id))

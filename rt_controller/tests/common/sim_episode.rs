@@ -1,15 +1,13 @@
-//! The controller's primitives against the simulator's world, in one process: the runner and
-//! the safety layer answer every state the world measures, tick by tick, as the process
-//! would. Perception is replaced by `oracle_belief`, which reads the true bolt and obstacles
+//! The controller's primitives against the simulator's world, in one process: the
+//! controller's tick (the same the process runs) answers every state the world measures. Perception is replaced by `oracle_belief`, which reads the true bolt and obstacles
 //! (plus noise the test chooses), so a primitive is judged on its control, not on vision.
 
 use std::path::Path;
 
 use nalgebra::{Isometry3, Point3, Quaternion, Translation3, UnitQuaternion};
-use rt_controller::model::{JointVector, RobotModel};
-use rt_controller::primitives::runner::PrimitiveRunner;
-use rt_controller::primitives::{PoseHistory, Tick};
-use rt_controller::safety::{SafetyLayer, SafetyLimits, SpindleDuty};
+use rt_controller::controller::Controller;
+use rt_controller::model::RobotModel;
+use rt_controller::safety::SpindleDuty;
 use shared_types::{
     Header, MAX_OBSTACLES, ObstacleEstimate, Pose, PredicateBelief, PrimitiveGoal, PrimitiveKind,
     PrimitiveOutcome, PrimitiveResult, SpindleMode, belief_flags,
@@ -29,11 +27,7 @@ pub fn iso(p: &Pose) -> Isometry3<f64> {
 
 pub struct SimEpisode {
     pub world: World,
-    pub model: RobotModel,
-    pub safety: SafetyLayer,
-    pub runner: PrimitiveRunner,
-    pub history: PoseHistory,
-    pub belief: Option<PredicateBelief>,
+    pub controller: Controller,
     pub tick: u64,
     next_goal: u64,
     /// Lateral error added to the oracle's bolt offset, m (tool frame x, y).
@@ -68,15 +62,9 @@ impl SimEpisode {
         let world = World::from_scenario(scenario, seed).expect("world");
         let model =
             RobotModel::load(root.join("sim/assets/xmate7.urdf"), Some("tool_tip")).expect("model");
-        let q0 = JointVector::from(world.measure(0).q);
-        let safety = SafetyLayer::new(SafetyLimits::from_model(&model, &JointVector::zeros()));
         Self {
             world,
-            model,
-            safety,
-            runner: PrimitiveRunner::new(q0),
-            history: PoseHistory::default(),
-            belief: None,
+            controller: Controller::new(model),
             tick: 0,
             next_goal: 1,
             offset_bias: [0.0; 2],
@@ -173,31 +161,13 @@ impl SimEpisode {
     /// Steps one tick with `goal` (if any) arriving; returns the results of this tick.
     pub fn step(&mut self, goal: Option<&PrimitiveGoal>) -> [Option<PrimitiveResult>; 2] {
         let state = self.world.measure(self.tick);
-        let q = JointVector::from(state.q);
-        let qd = JointVector::from(state.qd);
-        let poses = self.model.link_poses(&q);
-        let tool = poses.tip;
-        self.history.push(self.tick, tool);
-        let jac = self.model.jacobian(&poses);
-        let t = Tick {
-            tick: self.tick,
-            dt: 1e-3,
-            state: &state,
-            tool,
-            tool_velocity: jac * qd,
-            belief: self.belief.as_ref(),
-            history: &self.history,
-        };
-        let out = self.runner.tick(&t, goal, &self.model, &poses, &q, &qd);
+        let out = self.controller.tick(&state, goal);
         if out.feedback.is_some() {
             self.feedback = out.feedback;
         }
-        let gravity: [f64; 7] = self.model.gravity_torques(&poses).into();
-        let tip: [f64; 3] = tool.translation.vector.into();
-        let cmd = self
-            .safety
-            .filter(&state, &out.request, &gravity, &tip, out.duty);
-        if out.duty == SpindleDuty::Insert {
+        let cmd = out.command;
+        let tool = out.tool;
+        if self.controller.runner().last_action().map(|a| a.duty) == Some(SpindleDuty::Insert) {
             match cmd.mode() {
                 Ok(SpindleMode::Torque) => {
                     self.max_insert_command =
@@ -216,7 +186,8 @@ impl SimEpisode {
             self.bolt_touched_ticks += 1;
         }
         if camera_tick {
-            self.belief = Some(self.oracle_belief(&tool));
+            let belief = self.oracle_belief(&tool);
+            self.controller.observe(&belief);
         }
         self.tick += 1;
         out.results

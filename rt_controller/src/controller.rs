@@ -1,0 +1,125 @@
+//! One tick of the controller, whatever drives it: the robot model, the primitive runner and
+//! the safety layer, from a measured state (and any new goal) to the joint command.
+//!
+//! The process loop ([`crate::control_loop`]) calls it once per `RobotState` from the bus;
+//! the in-process tests call it once per simulator step. Allocation-free.
+
+use nalgebra::Isometry3;
+use shared_types::{
+    JointCommand, NUM_JOINTS, PredicateBelief, PrimitiveFeedback, PrimitiveGoal, PrimitiveOutcome,
+    PrimitiveResult, RobotState,
+};
+
+use crate::model::{JointVector, RobotModel};
+use crate::primitives::runner::PrimitiveRunner;
+use crate::primitives::{PoseHistory, Tick};
+use crate::safety::{SafetyLayer, SafetyLimits};
+
+/// The controller's tick length, s (the robot side's rate is 1 kHz).
+pub const DT: f64 = 1e-3;
+
+/// What one tick produced.
+#[derive(Debug, Clone, Copy)]
+pub struct TickOutput {
+    /// The command for the robot side, through the safety layer.
+    pub command: JointCommand,
+    /// Goals that ended on this tick.
+    pub results: [Option<PrimitiveResult>; 2],
+    /// Progress of the running goal, when due.
+    pub feedback: Option<PrimitiveFeedback>,
+    /// The tool pose measured this tick.
+    pub tool: Isometry3<f64>,
+}
+
+/// The controller's state between ticks.
+#[derive(Debug, Clone)]
+pub struct Controller {
+    model: RobotModel,
+    runner: PrimitiveRunner,
+    safety: SafetyLayer,
+    history: PoseHistory,
+    belief: Option<PredicateBelief>,
+    started: bool,
+}
+
+impl Controller {
+    /// A controller for `model`; the safety layer's limits come from its drives.
+    pub fn new(model: RobotModel) -> Self {
+        // Stop damping bounded by the inertia of the zero posture, where the stretched arm's
+        // inertia about the base axis is least.
+        let limits = SafetyLimits::from_model(&model, &JointVector::zeros());
+        Self {
+            model,
+            runner: PrimitiveRunner::new(JointVector::zeros()),
+            safety: SafetyLayer::new(limits),
+            history: PoseHistory::default(),
+            belief: None,
+            started: false,
+        }
+    }
+
+    /// Takes a belief from perception; the newest is what primitives see.
+    pub fn observe(&mut self, belief: &PredicateBelief) {
+        if self
+            .belief
+            .is_none_or(|b| belief.header.tick >= b.header.tick)
+        {
+            self.belief = Some(*belief);
+        }
+    }
+
+    /// The command answering `state`, with `goal` starting on this tick if one arrived.
+    pub fn tick(&mut self, state: &RobotState, goal: Option<&PrimitiveGoal>) -> TickOutput {
+        let q = JointVector::from(state.q);
+        let qd = JointVector::from(state.qd);
+        if !self.started {
+            // The arm's redundancy is kept near the posture it started in.
+            self.runner.set_posture(q);
+            self.started = true;
+        }
+        let poses = self.model.link_poses(&q);
+        let tool = poses.tip;
+        self.history.push(state.header.tick, tool);
+        let tick = Tick {
+            tick: state.header.tick,
+            dt: DT,
+            state,
+            tool,
+            tool_velocity: self.model.jacobian(&poses) * qd,
+            belief: self.belief.as_ref(),
+            history: &self.history,
+        };
+        let mut out = self.runner.tick(&tick, goal, &self.model, &poses, &q, &qd);
+        let gravity: [f64; NUM_JOINTS] = self.model.gravity_torques(&poses).into();
+        let tip: [f64; 3] = tool.translation.vector.into();
+        let command = self
+            .safety
+            .filter(state, &out.request, &gravity, &tip, out.duty);
+        if self.safety.fault().is_some()
+            && let Some(r) = self.runner.abort(&tick, PrimitiveOutcome::SafetyStop)
+        {
+            out.results[1] = Some(r);
+        }
+        TickOutput {
+            command,
+            results: out.results,
+            feedback: out.feedback,
+            tool,
+        }
+    }
+
+    /// The safety layer (its interventions and fault are reported).
+    pub fn safety(&self) -> &SafetyLayer {
+        &self.safety
+    }
+
+    /// The robot model.
+    pub fn model(&self) -> &RobotModel {
+        &self.model
+    }
+
+    /// The primitive runner.
+    pub fn runner(&self) -> &PrimitiveRunner {
+        &self.runner
+    }
+}
