@@ -17,6 +17,9 @@ use crate::model::RobotModel;
 
 /// Longest sleep between checks for a stop request or the end of the episode.
 const WAIT_SLICE: Duration = Duration::from_millis(50);
+/// A command sent later than this after its state was published misses a 1 kHz robot
+/// side's deadline, ns.
+const DEADLINE_NS: u64 = 1_000_000;
 
 /// Hands every belief waiting on the bus to the controller (the newest wins).
 fn take_beliefs(
@@ -59,6 +62,7 @@ pub fn run(
     let mut last_tick = None;
     let mut out_of_order = 0u64;
     let (mut goals, mut results) = (0u64, 0u64);
+    let mut deadline_misses = 0u64;
 
     let result: Result<(), BodyError> = loop {
         match state_rx.recv_timeout(WAIT_SLICE) {
@@ -97,6 +101,10 @@ pub fn run(
                 if let Err(e) = cmd_tx.send(&out.command) {
                     break Err(e.into());
                 }
+                // From the state's publication to our command's: what the robot side waited.
+                if since_ns(state.header.stamp_ns) > DEADLINE_NS {
+                    deadline_misses += 1;
+                }
                 if last_tick.is_some_and(|t| state.header.tick <= t) {
                     out_of_order += 1;
                 }
@@ -115,6 +123,7 @@ pub fn run(
     let r = &mut ctx.report;
     r.count("ticks", ticks);
     r.count("out_of_order_states", out_of_order);
+    r.count("deadline_misses", deadline_misses);
     r.count("goals", goals);
     r.count("results", results);
     let safety = controller.safety();
