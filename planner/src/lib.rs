@@ -16,6 +16,7 @@ pub mod belief;
 pub mod belief_log;
 pub mod commands;
 pub mod error;
+pub mod executive;
 pub mod ground;
 pub mod hash;
 pub mod heuristic;

@@ -8,8 +8,8 @@ use clap::Parser;
 use planner::commands::{Cmd, run};
 use services::ProcessArgs;
 
-/// Without a command: follows the beliefs perception publishes (the planner process of the
-/// set). With one: plans offline.
+/// Without a command: the executive of the set (plans, dispatches primitives, replans from
+/// the beliefs). With one: plans offline.
 #[derive(Parser)]
 #[command(name = "planner", version, args_conflicts_with_subcommands = true)]
 struct Cli {
@@ -20,6 +20,9 @@ struct Cli {
     /// Longest wait for the robot side to appear at start-up, ms.
     #[arg(long, default_value_t = 10_000)]
     startup_timeout_ms: u64,
+    /// The PDDL domain of the primitives the executive plans with.
+    #[arg(long, default_value = concat!(env!("CARGO_MANIFEST_DIR"), "/domains/bolt.pddl"))]
+    domain: std::path::PathBuf,
 }
 
 fn main() -> ExitCode {
@@ -35,6 +38,7 @@ fn main() -> ExitCode {
     }
     let startup = Duration::from_millis(cli.startup_timeout_ms);
     services::process::run("planner", &cli.common, |ctx| {
-        planner::belief_log::run(ctx, cli.common.peer_timeout(), startup)
+        let domain = planner::parse_domain_file(&cli.domain.to_string_lossy())?;
+        planner::executive::run(ctx, domain, cli.common.peer_timeout(), startup)
     })
 }

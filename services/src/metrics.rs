@@ -156,6 +156,9 @@ pub struct ProcessReport {
     pub realtime: Vec<String>,
     /// `ok`, or the error that ended the process.
     pub outcome: String,
+    /// Process-specific records, in order (the planner's executed steps).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub records: Vec<serde_json::Value>,
 }
 
 impl ProcessReport {

@@ -7,8 +7,8 @@
 use core::marker::PhantomData;
 
 use shared_types::{
-    DepthFrame, GroundTruthSample, JointCommand, PredicateBelief, PrimitiveFeedback, PrimitiveGoal,
-    PrimitiveResult, RobotState, SimControl,
+    DepthFrame, GroundTruthSample, JointCommand, PlannerStatus, PredicateBelief, PrimitiveFeedback,
+    PrimitiveGoal, PrimitiveResult, RobotState, SimControl, TaskSpec,
 };
 
 /// A named, typed topic with its quality of service.
@@ -65,6 +65,11 @@ pub const PRIMITIVE_GOAL: Topic<PrimitiveGoal> = Topic::new("primitive/goal", 4)
 pub const PRIMITIVE_FEEDBACK: Topic<PrimitiveFeedback> = Topic::new("primitive/feedback", 4);
 /// Primitive results, controller to planner.
 pub const PRIMITIVE_RESULT: Topic<PrimitiveResult> = Topic::new("primitive/result", 4);
+/// The task (coarse bolt poses, thread), robot side to planner, once at the start; kept for
+/// a planner that connects late.
+pub const TASK: Topic<TaskSpec> = Topic::new("task/spec", 2).with_history(1);
+/// The planner's status: done or failed ends the episode.
+pub const PLANNER_STATUS: Topic<PlannerStatus> = Topic::new("planner/status", 4);
 /// Episode announcements from the robot side to every participant.
 pub const SIM_CONTROL: Topic<SimControl> = Topic::new("sim/control", 4);
 /// Simulator ground truth, every camera tick: for the evaluation recorder only, never for a

@@ -22,6 +22,7 @@ mod header;
 mod primitive;
 pub mod primitive_params;
 mod robot;
+mod task;
 mod truth;
 
 pub use belief::{MAX_OBSTACLES, ObstacleEstimate, PredicateBelief, belief_flags};
@@ -35,6 +36,7 @@ pub use primitive::{
     PrimitiveFeedback, PrimitiveGoal, PrimitiveKind, PrimitiveOutcome, PrimitiveResult,
 };
 pub use robot::{JointCommand, NUM_JOINTS, RobotState, SpindleMode, robot_status};
+pub use task::{PlanState, PlannerStatus, TASK_MAX_BOLTS, TaskSpec};
 pub use truth::{BoltState, GroundTruthSample, TRUTH_MAX_BOLTS, TRUTH_MAX_OBSTACLES};
 
 /// A `u32` on the bus that does not name a variant of the enum it encodes.

@@ -248,6 +248,9 @@ pub struct EpisodeDraw {
     pub bolts: Vec<BoltDraw>,
     /// The coarse position of the target bolt's head top, world, m.
     pub coarse_target: DVec3,
+    /// The coarse head-top position of every bolt, in layout order (the target's is
+    /// `coarse_target`), world, m: the true one plus the same N(0, sigma^2) error.
+    pub coarse_bolts: Vec<DVec3>,
     /// The obstacles.
     pub obstacles: Vec<ObstacleDraw>,
 }
@@ -516,6 +519,23 @@ impl Scenario {
                 rc.normal(0.0, self.coarse_pose.sigma_m),
                 0.0,
             );
+        // The other bolts' errors are drawn after the target's, which stays as it was.
+        let coarse_bolts = bolts
+            .iter()
+            .enumerate()
+            .map(|(i, b)| {
+                if i == self.pack.target_bolt {
+                    coarse_target
+                } else {
+                    b.seat
+                        + DVec3::new(
+                            rc.normal(0.0, self.coarse_pose.sigma_m),
+                            rc.normal(0.0, self.coarse_pose.sigma_m),
+                            spec.bolt.head_height_m,
+                        )
+                }
+            })
+            .collect();
         let mut ro = Rng::new(seed, Stream::Obstacles);
         let obstacles = self
             .obstacles
@@ -533,6 +553,7 @@ impl Scenario {
         EpisodeDraw {
             bolts,
             coarse_target,
+            coarse_bolts,
             obstacles,
         }
     }
@@ -664,7 +685,7 @@ mod tests {
 
     #[test]
     fn a_type_error_names_file_line_and_column() {
-        let text = accurate_text().replacen("duration_s = 20.0", "duration_s = \"long\"", 1);
+        let text = accurate_text().replacen("duration_s = 40.0", "duration_s = \"long\"", 1);
         let line = text.lines().position(|l| l.contains("\"long\"")).unwrap() + 1;
         let msg = load(&text).to_string();
         assert!(msg.contains(&format!("broken.toml:{line}:")), "{msg}");

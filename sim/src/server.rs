@@ -5,6 +5,12 @@
 //! ticks also publish the ground truth on `truth/state`, which nobody waits for. The waits
 //! are bounded; a peer that does not answer is named and the episode ends with an error
 //! instead of hanging. After the last tick an `EpisodeEnd` goes out on `sim/control`.
+//!
+//! With a planner in the set, the task goes out on `task/spec` before tick 0, and the planner
+//! is a barrier too: after the belief of tick 0, and after every tick on which the controller
+//! reported a primitive's result, the next tick waits for the planner's answer (a new goal,
+//! or a `Done`/`Failed` status, which ends the episode). Thinking costs no sim time, so the
+//! episode is the same however long the planner takes.
 
 use std::time::{Duration, Instant};
 
@@ -14,8 +20,9 @@ use services::metrics::StreamHash;
 use services::process::{BodyError, ProcessContext};
 use services::{LatencyHistogram, OpenError, Receiver, Sender, topics};
 use shared_types::{
-    CameraId, DepthFrame, GroundTruthSample, Header, JointCommand, PredicateBelief, RobotState,
-    SimControl, SimControlKind,
+    CameraId, DepthFrame, GroundTruthSample, Header, JointCommand, PlanState, PlannerStatus,
+    PredicateBelief, PrimitiveGoal, PrimitiveResult, RobotState, SimControl, SimControlKind,
+    TaskSpec,
 };
 
 use crate::world::World;
@@ -56,6 +63,14 @@ pub struct SimPorts {
     pub control_tx: Sender<SimControl>,
     /// `truth/state`, ground truth at camera ticks (evaluation only).
     pub truth_tx: Sender<GroundTruthSample>,
+    /// `task/spec`, the task, once at the start.
+    pub task_tx: Sender<TaskSpec>,
+    /// `primitive/result`, the controller's results (the barrier's trigger).
+    pub result_rx: Receiver<PrimitiveResult>,
+    /// `primitive/goal`, the planner's answers (the controller executes them).
+    pub goal_rx: Receiver<PrimitiveGoal>,
+    /// `planner/status`, the planner's last answer.
+    pub status_rx: Receiver<PlannerStatus>,
 }
 
 impl SimPorts {
@@ -70,6 +85,10 @@ impl SimPorts {
             belief_rx: p.receiver(&topics::BELIEF)?,
             control_tx: p.sender(&topics::SIM_CONTROL)?,
             truth_tx: p.sender(&topics::TRUTH_STATE)?,
+            task_tx: p.sender(&topics::TASK)?,
+            result_rx: p.receiver(&topics::PRIMITIVE_RESULT)?,
+            goal_rx: p.receiver(&topics::PRIMITIVE_GOAL)?,
+            status_rx: p.receiver(&topics::PLANNER_STATUS)?,
         })
     }
 
@@ -81,8 +100,6 @@ impl SimPorts {
         cfg: &EpisodeConfig,
     ) -> Result<(), BodyError> {
         let wants = |peer: &str| cfg.peers.contains(&peer);
-        // Declared before `checks`, which borrows it.
-        let goals;
         let mut checks = Vec::new();
         if wants("rt_controller") {
             checks.push(ReadinessCheck::subscribed("rt_controller", &self.state_tx));
@@ -95,8 +112,7 @@ impl SimPorts {
         if wants("planner") {
             // The planner connects to the beliefs first, then opens the port it dispatches
             // primitives on: once that exists, no belief from tick 0 on is lost to it.
-            goals = ctx.participant.receiver(&topics::PRIMITIVE_GOAL)?;
-            checks.push(ReadinessCheck::publishing("planner", &goals));
+            checks.push(ReadinessCheck::publishing("planner", &self.goal_rx));
         }
         wait_until_ready(&checks, cfg.startup_timeout, &ctx.stop)?;
         Ok(())
@@ -162,8 +178,18 @@ pub fn run_episode(
         global_tx,
         belief_rx,
         truth_tx,
+        task_tx,
+        result_rx,
+        goal_rx,
+        status_rx,
         ..
     } = &mut ports;
+    task_tx.send(&world.task_spec())?;
+    // The planner owes an answer after the first belief, and after every result.
+    let mut owed = wants("planner");
+    let mut last_goal = 0u64;
+    let mut answers = 0u64;
+    let mut finished = None;
     let mut truth = GroundTruthSample::default();
 
     let (mut wrist_frame, mut global_frame) = frame_buffers()?;
@@ -215,16 +241,52 @@ pub fn run_episode(
                 belief_round_trip.record_ns(since_ns(sent_at));
                 beliefs += 1;
             }
+            if wants("planner") {
+                // Results go out before the command of their tick: all of tick k are here.
+                while result_rx.try_recv()?.is_some() {
+                    owed = true;
+                }
+                if owed {
+                    let answer = await_planner(
+                        goal_rx,
+                        status_rx,
+                        &mut last_goal,
+                        tick,
+                        cfg.peer_timeout,
+                        &ctx.stop,
+                    )?;
+                    owed = false;
+                    answers += 1;
+                    if let PlannerAnswer::Finished(state) = answer {
+                        world.step();
+                        ticks += 1;
+                        finished = Some(state);
+                        break;
+                    }
+                } else {
+                    while let Some(g) = goal_rx.try_recv()? {
+                        last_goal = last_goal.max(g.goal_id);
+                    }
+                }
+            }
             world.step();
             ticks += 1;
         }
         Ok(())
     })();
+    if let Some(state) = finished {
+        tracing::info!(?state, ticks, "the planner finished the episode");
+    }
 
     ports.announce_end(cfg, ticks, result.is_err());
     report_world(ctx, world, ticks, frames);
     let r = &mut ctx.report;
     r.count("beliefs_awaited", beliefs);
+    r.count("planner_answers", answers);
+    r.count(
+        "planner_done",
+        u64::from(matches!(finished, Some(PlanState::Done))),
+    );
     r.count("state_hash", state_hash.value());
     r.count("command_hash", command_hash.value());
     r.latency = vec![
@@ -234,6 +296,54 @@ pub fn run_episode(
         belief_round_trip.summary(),
     ];
     result.map_err(Into::into)
+}
+
+/// How the planner answered.
+enum PlannerAnswer {
+    /// A new goal: the controller starts it next tick.
+    Goal,
+    /// Done or failed: the episode is over.
+    Finished(PlanState),
+}
+
+/// Waits (bounded) for the planner's answer: a goal newer than `last_goal`, or a final
+/// status. Goals it sent earlier are skipped.
+fn await_planner(
+    goal_rx: &Receiver<PrimitiveGoal>,
+    status_rx: &Receiver<PlannerStatus>,
+    last_goal: &mut u64,
+    tick: u64,
+    timeout: Duration,
+    stop: &services::ShutdownFlag,
+) -> Result<PlannerAnswer, LockstepError> {
+    let deadline = Instant::now() + timeout;
+    loop {
+        while let Some(g) = goal_rx.try_recv()? {
+            if g.goal_id > *last_goal {
+                *last_goal = g.goal_id;
+                return Ok(PlannerAnswer::Goal);
+            }
+        }
+        while let Some(st) = status_rx.try_recv()? {
+            if let Ok(state @ (PlanState::Done | PlanState::Failed)) = st.state() {
+                return Ok(PlannerAnswer::Finished(state));
+            }
+        }
+        if stop.is_requested() {
+            return Err(LockstepError::Stopped { peer: "planner" });
+        }
+        let now = Instant::now();
+        if now >= deadline {
+            return Err(LockstepError::PeerTimeout {
+                peer: "planner",
+                service: goal_rx.service().to_owned(),
+                tick,
+                waited_ms: timeout.as_millis() as u64,
+            });
+        }
+        // Goals wake us; a status is seen at the next slice.
+        goal_rx.wait_for_wakeup(deadline.min(now + Duration::from_millis(1)))?;
+    }
 }
 
 /// Folds every measured value of `state` into `hash` (not the header: its stamp is wall time).

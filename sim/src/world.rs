@@ -14,7 +14,8 @@ use glamx::{DPose3, DQuat, DVec3};
 use rapier3d::prelude::*;
 use shared_types::{
     BoltState, CameraId, DepthFrame, GroundTruthSample, JointCommand, NUM_JOINTS, Pose as WirePose,
-    RobotState, SpindleMode, TRUTH_MAX_BOLTS, TRUTH_MAX_OBSTACLES, robot_status,
+    RobotState, SpindleMode, TASK_MAX_BOLTS, TRUTH_MAX_BOLTS, TRUTH_MAX_OBSTACLES, TaskSpec,
+    robot_status,
 };
 
 use crate::arm::{Arm, ArmBuildError};
@@ -104,6 +105,7 @@ pub struct World {
     rng_global: Rng,
     rng_sensor: Rng,
     coarse_target: DVec3,
+    coarse_bolts: Vec<DVec3>,
     tick: u64,
     tau_cmd: [f64; NUM_JOINTS],
     tau_applied: [f64; NUM_JOINTS],
@@ -348,6 +350,7 @@ impl World {
             rng_global: Rng::new(seed, Stream::GlobalNoise),
             rng_sensor: Rng::new(seed, Stream::SensorNoise),
             coarse_target: draw.coarse_target,
+            coarse_bolts: draw.coarse_bolts.clone(),
             tick: 0,
             tau_cmd: [0.0; NUM_JOINTS],
             tau_applied: [0.0; NUM_JOINTS],
@@ -383,6 +386,24 @@ impl World {
     /// up (as a tool pose it points the other way), with the scenario's N(0, sigma^2) error.
     pub fn coarse_target_pose(&self) -> WirePose {
         wire_pose(DPose3::from_translation(self.coarse_target))
+    }
+
+    /// The task for the planner: every bolt's coarse pose (the target's is
+    /// [`World::coarse_target_pose`]), the thread, and which bolt is the target.
+    pub fn task_spec(&self) -> TaskSpec {
+        let mut task = TaskSpec {
+            header: shared_types::Header::default(),
+            bolts: [WirePose::IDENTITY; TASK_MAX_BOLTS],
+            pitch_m: self.scenario.bolts.bolt.pitch_m,
+            thread_length_m: self.scenario.bolts.bolt.thread_length_m,
+            bolt_count: 0,
+            target_bolt: self.scenario.pack.target_bolt as u32,
+        };
+        for (slot, c) in task.bolts.iter_mut().zip(&self.coarse_bolts) {
+            *slot = wire_pose(DPose3::from_translation(*c));
+            task.bolt_count += 1;
+        }
+        task
     }
 
     /// The arm's kinematics, from the model the multibody was built from.

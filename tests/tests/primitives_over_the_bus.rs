@@ -1,6 +1,7 @@
 //! The whole set as separate processes: goals sent on `primitive/goal` are executed by the
 //! controller in the simulator, and their results come back on `primitive/result`. Approach,
-//! Insert and Disassemble on the accurate scenario take the bolt out.
+//! Insert and Disassemble on the accurate scenario take the bolt out. (The set runs without
+//! its planner: the test stands in for it.)
 
 use std::path::Path;
 use std::time::Duration;
@@ -30,17 +31,18 @@ fn approach_insert_disassemble_sent_over_the_bus_take_the_bolt_out() {
     let dir = scratch("primitives_bus");
     let instance = unique_instance("primitives_bus");
     let seed = SEED.to_string();
-    let launch = launch_file(
-        &dir,
-        &[
-            "--duration-s",
-            "100000",
-            "--scenario",
-            "accurate",
-            "--seed",
-            &seed,
-        ],
-    );
+    // No planner in the set: this test is the one sending goals.
+    let launch = dir.join("set.toml");
+    std::fs::write(
+        &launch,
+        format!(
+            "[run]\nends_with = \"sim\"\nstop_grace_ms = 1000\n\n\
+             [[process]]\nname = \"sim\"\n\
+             args = [\"--duration-s\", \"100000\", \"--scenario\", \"accurate\", \"--seed\", \"{seed}\", \"--peers\", \"rt_controller,perception\"]\n\n\
+             [[process]]\nname = \"rt_controller\"\n\n[[process]]\nname = \"perception\"\n"
+        ),
+    )
+    .unwrap();
     let run = start(
         &bin("disasm"),
         &[

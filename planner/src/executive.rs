@@ -1,0 +1,396 @@
+//! The executive: plan from the task and the beliefs, dispatch the plan's first primitive,
+//! read its result and the fresh belief, and plan again (the paper's section 4.3).
+//!
+//! After every result the symbolic state is updated from what the controller reported
+//! (`approach`, `insert` and `disassemble` change where the tool is and what it holds), the
+//! neural predicates are taken from the newest belief, and the rest of the plan is searched
+//! anew: a Mate whose effect perception does not confirm is followed by another Mate, an
+//! Insert that did not engage by a Mate, because the plan follows the probabilities. Retries
+//! are bounded per primitive, so the executive always ends: `Done` when the bolt is out,
+//! `Failed` when a primitive failed too often or no plan exists. Every step is recorded with
+//! the belief it acted on.
+
+use std::fmt::Write as _;
+
+use shared_types::primitive_params::{
+    ApproachParams, DisassembleParams, InsertParams, MateParams, PushParams,
+};
+use shared_types::{
+    Header, PlanState, PredicateBelief, PrimitiveGoal, PrimitiveKind, PrimitiveOutcome,
+    PrimitiveResult, TaskSpec,
+};
+
+use crate::ast::Domain;
+use crate::belief::{self, Belief, BeliefConfig};
+use crate::error::Result;
+use crate::parse_problem;
+use crate::search::{self, HeuristicKind, SearchConfig, SearchKind};
+
+/// Failures of one primitive kind after which the executive gives up.
+pub const MAX_FAILURES_PER_PRIMITIVE: u32 = 3;
+/// Sim-time budget of one goal, ms.
+pub const GOAL_TIMEOUT_MS: u64 = 20_000;
+
+/// What the executive knows for certain about the one bolt it works on.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Facts {
+    /// The tool hovers above the bolt, the wrist camera on it.
+    pub above: bool,
+    /// The socket is seated on the head.
+    pub cramped: bool,
+    /// The bolt is out.
+    pub disassembled: bool,
+}
+
+/// One executed primitive, with the belief behind the decision.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Step {
+    /// The primitive.
+    pub primitive: PrimitiveKind,
+    /// How it ended.
+    pub outcome: PrimitiveOutcome,
+    /// Tick of the belief the decision used.
+    pub belief_tick: u64,
+    /// `p(target_aim)` of that belief.
+    pub p_aim: f64,
+    /// `p(target_clear)` of that belief.
+    pub p_clear: f64,
+    /// The whole plan that was chosen, in IPC form.
+    pub plan: String,
+    /// Its success probability under the belief.
+    pub plan_probability: f64,
+    /// Ticks the primitive took.
+    pub ticks: u64,
+    /// Largest spindle torque it measured, Nm.
+    pub max_spindle_torque_nm: f64,
+}
+
+/// What the executive does next.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Decision {
+    /// Send this goal.
+    Dispatch(PrimitiveGoal),
+    /// Nothing more: done or failed.
+    Finish(PlanState),
+}
+
+/// The executive's state.
+#[derive(Debug, Clone)]
+pub struct Executive {
+    domain: Domain,
+    task: TaskSpec,
+    facts: Facts,
+    next_goal: u64,
+    failures: [u32; 5],
+    pending: Option<(PrimitiveGoal, Step)>,
+    steps: Vec<Step>,
+    search: SearchConfig,
+}
+
+fn p_true(softmax: [f32; 2]) -> f64 {
+    let (t, f) = (f64::from(softmax[0]), f64::from(softmax[1]));
+    if t + f > 0.0 && t.is_finite() && f.is_finite() {
+        t / (t + f)
+    } else {
+        0.5
+    }
+}
+
+fn kind_of(action: &str) -> Option<PrimitiveKind> {
+    let name = action.trim_start_matches('(').split_whitespace().next()?;
+    Some(match name {
+        "approach" => PrimitiveKind::Approach,
+        "mate" => PrimitiveKind::Mate,
+        "push" => PrimitiveKind::Push,
+        "insert" => PrimitiveKind::Insert,
+        "disassemble" => PrimitiveKind::Disassemble,
+        _ => return None,
+    })
+}
+
+impl Executive {
+    /// An executive for `task` planning in `domain` (the bolt domain of `domains/bolt.pddl`).
+    pub fn new(domain: Domain, task: TaskSpec) -> Self {
+        Self {
+            domain,
+            task,
+            facts: Facts::default(),
+            next_goal: 1,
+            failures: [0; 5],
+            pending: None,
+            steps: Vec::new(),
+            search: SearchConfig {
+                search: SearchKind::Astar,
+                heuristic: HeuristicKind::Blind,
+                ..SearchConfig::default()
+            },
+        }
+    }
+
+    /// The steps executed so far.
+    pub fn steps(&self) -> &[Step] {
+        &self.steps
+    }
+
+    /// What is known for certain now.
+    pub fn facts(&self) -> Facts {
+        self.facts
+    }
+
+    /// The problem for the present facts, in PDDL.
+    fn problem_text(&self) -> String {
+        let mut init = String::from("(have_coarse_pose bolt1)");
+        let f = self.facts;
+        if f.above {
+            init.push_str(" (above_bolt bolt1) (observing wrist_cam bolt1)");
+        }
+        if f.cramped {
+            init.push_str(" (cramped bolt1)");
+        }
+        if f.disassembled {
+            init.push_str(" (disassembled bolt1)");
+        }
+        let mut text = String::new();
+        let _ = write!(
+            text,
+            "(define (problem now) (:domain bolt-disassembly) \
+             (:objects bolt1 - bolt wrist_cam - sensor) (:init {init}) \
+             (:goal (disassembled bolt1)))"
+        );
+        text
+    }
+
+    /// Plans from the present facts under `belief`; the first action becomes a goal.
+    fn plan(&mut self, belief: &PredicateBelief) -> Result<Decision> {
+        if self.facts.disassembled {
+            return Ok(Decision::Finish(PlanState::Done));
+        }
+        let problem = parse_problem(&self.domain, &self.problem_text(), "<executive>")?;
+        let (p_aim, p_clear) = (p_true(belief.target_aim), p_true(belief.target_clear));
+        let beliefs = [
+            Belief::from_softmax("(target_aim bolt1)", [p_aim, 1.0 - p_aim]),
+            Belief::from_softmax("(target_clear bolt1)", [p_clear, 1.0 - p_clear]),
+        ];
+        let planning =
+            belief::plan_problem(&self.domain, &problem, &beliefs, &BeliefConfig::default())?;
+        let outcome = search::solve(&planning.task, &self.search)?;
+        let names = outcome.plan.names(&planning.task);
+        let Some(kind) = names.first().and_then(|a| kind_of(a)) else {
+            tracing::warn!("no plan from {:?}", self.facts);
+            return Ok(Decision::Finish(PlanState::Failed));
+        };
+        let goal = self.goal(kind, belief.header.tick);
+        let step = Step {
+            primitive: kind,
+            outcome: PrimitiveOutcome::Timeout,
+            belief_tick: belief.header.tick,
+            p_aim,
+            p_clear,
+            plan: names.join(" "),
+            plan_probability: planning.success_probability(&outcome.plan),
+            ticks: 0,
+            max_spindle_torque_nm: 0.0,
+        };
+        self.pending = Some((goal, step));
+        Ok(Decision::Dispatch(goal))
+    }
+
+    fn goal(&mut self, kind: PrimitiveKind, tick: u64) -> PrimitiveGoal {
+        let bolt =
+            self.task.bolts()[self.task.target_bolt as usize % self.task.bolts().len().max(1)];
+        let params = match kind {
+            PrimitiveKind::Approach => ApproachParams::default().encode(),
+            PrimitiveKind::Mate => MateParams::default().encode(),
+            PrimitiveKind::Push => PushParams::default().encode(),
+            PrimitiveKind::Insert => InsertParams::default().encode(),
+            PrimitiveKind::Disassemble => DisassembleParams {
+                pitch_m: self.task.pitch_m,
+                thread_length_m: self.task.thread_length_m,
+                ..DisassembleParams::default()
+            }
+            .encode(),
+        };
+        let id = self.next_goal;
+        self.next_goal += 1;
+        PrimitiveGoal {
+            header: Header {
+                tick,
+                ..Header::default()
+            },
+            goal_id: id,
+            target: bolt,
+            params,
+            timeout_ms: GOAL_TIMEOUT_MS,
+            kind: kind.to_raw(),
+            bolt_index: self.task.target_bolt,
+        }
+    }
+
+    /// The first decision, from the first belief.
+    pub fn start(&mut self, belief: &PredicateBelief) -> Result<Decision> {
+        if self.task.bolts().is_empty() {
+            return Ok(Decision::Finish(PlanState::Failed));
+        }
+        self.plan(belief)
+    }
+
+    /// The next decision after `result`, with the newest `belief`. A result for a goal
+    /// other than the pending one is ignored (`None`).
+    pub fn on_result(
+        &mut self,
+        result: &PrimitiveResult,
+        belief: &PredicateBelief,
+    ) -> Result<Option<Decision>> {
+        let Some((goal, mut step)) = self.pending.take_if(|(g, _)| g.goal_id == result.goal_id)
+        else {
+            return Ok(None);
+        };
+        let outcome = result.outcome().unwrap_or(PrimitiveOutcome::InvalidGoal);
+        step.outcome = outcome;
+        step.ticks = result.ticks_taken;
+        step.max_spindle_torque_nm = result.max_spindle_torque;
+        tracing::info!(
+            step = self.steps.len() + 1,
+            primitive = ?step.primitive,
+            ?outcome,
+            p_aim = step.p_aim,
+            p_clear = step.p_clear,
+            plan = %step.plan,
+            "step"
+        );
+        self.steps.push(step);
+        let kind = goal.kind().unwrap_or(PrimitiveKind::Approach);
+        let f = &mut self.facts;
+        if outcome == PrimitiveOutcome::Succeeded {
+            match kind {
+                PrimitiveKind::Approach => f.above = true,
+                PrimitiveKind::Insert => f.cramped = true,
+                PrimitiveKind::Disassemble => {
+                    f.cramped = false;
+                    f.above = false;
+                    f.disassembled = true;
+                }
+                // Their effects are perception's to confirm, in the next plan.
+                PrimitiveKind::Mate | PrimitiveKind::Push => {}
+            }
+        } else {
+            let n = &mut self.failures[kind.to_raw() as usize % 5];
+            *n += 1;
+            if *n >= MAX_FAILURES_PER_PRIMITIVE
+                || matches!(
+                    outcome,
+                    PrimitiveOutcome::Seized | PrimitiveOutcome::SafetyStop
+                )
+            {
+                return Ok(Some(Decision::Finish(PlanState::Failed)));
+            }
+            if kind == PrimitiveKind::Disassemble {
+                // Cammed out: the socket is off the head; start over from above it.
+                f.cramped = false;
+                f.above = false;
+            }
+        }
+        self.plan(belief).map(Some)
+    }
+}
+
+/// How long the executive waits for a result between checks for beliefs and the episode's
+/// end: short, because in lock-step the simulator holds time until the answer.
+const POLL: std::time::Duration = std::time::Duration::from_millis(1);
+
+/// The planner process: follows the beliefs, waits for the task, and runs the executive until
+/// it finishes, then follows the episode to its end.
+pub fn run(
+    ctx: &mut services::process::ProcessContext,
+    domain: Domain,
+    peer_timeout: std::time::Duration,
+    startup: std::time::Duration,
+) -> std::result::Result<(), services::process::BodyError> {
+    use services::clock::since_ns;
+    use services::{EpisodeFollower, LatencyHistogram, topics};
+
+    let p = &ctx.participant;
+    let belief_rx = p.receiver(&topics::BELIEF)?;
+    let task_rx = p.receiver(&topics::TASK)?;
+    let result_rx = p.receiver(&topics::PRIMITIVE_RESULT)?;
+    // Inputs connected before outputs exist: the robot side starts when it sees our outputs.
+    belief_rx.connect(startup, &ctx.stop)?;
+    let mut status_tx = p.sender(&topics::PLANNER_STATUS)?;
+    // Its existence tells the simulator we are up.
+    let mut goal_tx = p.sender(&topics::PRIMITIVE_GOAL)?;
+    let mut follower = EpisodeFollower::new(p, &ctx.stop, peer_timeout, startup)?;
+    let mut hop = LatencyHistogram::new("belief->planner");
+    let mut think = LatencyHistogram::new("planner decision");
+    let mut log = crate::belief_log::BeliefLog::default();
+    let mut exec: Option<Executive> = None;
+    let mut finished: Option<PlanState> = None;
+    let mut started = false;
+
+    let result: std::result::Result<(), services::process::BodyError> = loop {
+        let mut heard = false;
+        while let Some(b) = belief_rx.try_recv()? {
+            hop.record_ns(since_ns(b.header.stamp_ns));
+            log.push(b);
+            heard = true;
+        }
+        if exec.is_none()
+            && let Some(task) = task_rx.try_recv()?
+        {
+            exec = Some(Executive::new(domain.clone(), task));
+        }
+        let mut decision = None;
+        if let (Some(e), Some(belief)) = (exec.as_mut(), log.latest) {
+            let t0 = services::clock::monotonic_ns();
+            if !started {
+                started = true;
+                decision = Some(e.start(&belief)?);
+            } else if let Some(r) = result_rx.recv_timeout(POLL)? {
+                heard = true;
+                decision = e.on_result(&r, &log.latest.unwrap_or(belief))?;
+            }
+            if decision.is_some() {
+                think.record_ns(since_ns(t0));
+            }
+        } else {
+            std::thread::sleep(POLL);
+        }
+        match decision {
+            Some(Decision::Dispatch(goal)) => goal_tx.send(&goal)?,
+            Some(Decision::Finish(state)) => {
+                let steps = exec.as_ref().map_or(0, |e| e.steps().len() as u32);
+                status_tx.send(&shared_types::PlannerStatus {
+                    header: Header::default(),
+                    steps,
+                    state: state.to_raw(),
+                })?;
+                tracing::info!(?state, steps, "plan finished");
+                finished = Some(state);
+            }
+            None => {}
+        }
+        if heard {
+            follower.heard();
+        } else {
+            match follower.keep_waiting() {
+                Ok(true) => {}
+                Ok(false) => break Ok(()),
+                Err(e) => break Err(e.into()),
+            }
+        }
+    };
+    let r = &mut ctx.report;
+    r.count("beliefs", log.seq.received);
+    r.count("beliefs_out_of_order", log.out_of_order);
+    r.count("beliefs_missed", log.seq.missed);
+    if let Some(e) = &exec {
+        r.count("steps", e.steps().len() as u64);
+        r.records = e
+            .steps()
+            .iter()
+            .filter_map(|s| serde_json::to_value(s).ok())
+            .collect();
+    }
+    r.count("done", u64::from(finished == Some(PlanState::Done)));
+    r.latency = vec![hop.summary(), think.summary()];
+    result
+}
