@@ -3,8 +3,10 @@
 //! One ray per pixel through a pinhole (x right, y down, z along the optical axis). Each ray's
 //! direction is `R (x_n, y_n, 1)`, unnormalised, so the time of impact *is* the depth along the
 //! optical axis, with no division. Before casting, the colliders are culled to the view frustum
-//! (bounding spheres against the four side planes and the range) and sorted near to far; each
-//! ray then tests only the candidates whose box it crosses, nearer than its best hit so far.
+//! (their boxes against the four side planes, bounding spheres against the range) and sorted
+//! near to far by their box's nearest depth; each 8 x 8 tile of pixels keeps the candidates
+//! whose box meets its own frustum, and each ray then tests only those whose box it crosses,
+//! nearer than its best hit so far.
 //! The candidate buffer and ray directions are allocated once, so a render allocates nothing.
 //!
 //! Per candidate, what every ray of a render shares is resolved once: the shape (no collider
@@ -350,9 +352,9 @@ struct Candidate {
     local_origin: Vec3,
     aabb: Aabb,
     near: f32,
-    /// Bounding-sphere centre in the camera frame and radius, for tile culling.
+    /// Box centre in the camera frame and half extents in the world, for tile culling.
     centre: Vec3,
-    radius: f32,
+    half: Vec3,
 }
 
 /// Slack of a candidate's nearest depth, m.
@@ -555,7 +557,12 @@ impl RayCaster {
             if centre.z + radius < near || centre.z - radius > far {
                 continue;
             }
-            if camera.planes.iter().any(|n| n.dot(centre) < -radius) {
+            let half = aabb.half_extents();
+            if camera
+                .planes
+                .iter()
+                .any(|n| n.dot(centre) < -(rot * *n).abs().dot(half))
+            {
                 continue;
             }
             let inv_rotation = cp.rotation.inverse();
@@ -571,7 +578,7 @@ impl RayCaster {
                 aabb,
                 near: box_near.max(centre.z - radius),
                 centre,
-                radius,
+                half,
             });
         }
         self.candidates
@@ -594,10 +601,12 @@ impl RayCaster {
                     Vec3::new(0.0, 1.0, -y0).normalize(),
                     Vec3::new(0.0, -1.0, y1).normalize(),
                 ];
+                // Their normals in the world, made positive for the boxes' extents.
+                let world = planes.map(|n| (rot * n).abs());
                 let mut count = 0;
                 let mut overflow = false;
                 for (i, c) in self.candidates.iter().enumerate() {
-                    if planes.iter().all(|n| n.dot(c.centre) >= -c.radius) {
+                    if (0..4).all(|p| planes[p].dot(c.centre) >= -world[p].dot(c.half)) {
                         if count == TILE_MAX {
                             overflow = true;
                             break;
