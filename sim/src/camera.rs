@@ -204,16 +204,26 @@ fn cast_pixel(
         if cand.near > best {
             break;
         }
-        // Slab test against the candidate's box.
-        let t0 = (cand.aabb.mins - origin) * inv_dir;
-        let t1 = (cand.aabb.maxs - origin) * inv_dir;
-        let tmin = t0.min(t1).max_element();
-        let tmax = t0.max(t1).min_element();
-        if tmax < tmin.max(0.0) || tmin > best {
-            continue;
+        // Slab test against the candidate's box; for a box that is its own AABB the cast
+        // below is that test already.
+        if !cand.axis_aligned_box {
+            let t0 = (cand.aabb.mins - origin) * inv_dir;
+            let t1 = (cand.aabb.maxs - origin) * inv_dir;
+            let tmin = t0.min(t1).max_element();
+            let tmax = t0.max(t1).min_element();
+            if tmax < tmin.max(0.0) || tmin > best {
+                continue;
+            }
         }
-        // What `Ray::inverse_transform_by(pose)` gives, with the origin part precomputed.
-        let local = Ray::new(cand.local_origin, cand.inv_rotation * dir);
+        // What `Ray::inverse_transform_by(pose)` gives, with the origin part precomputed (an
+        // identity rotation returns `dir` itself, up to the sign of a zero component, which
+        // no cast below tells apart).
+        let local_dir = if cand.turned {
+            cand.inv_rotation * dir
+        } else {
+            dir
+        };
+        let local = Ray::new(cand.local_origin, local_dir);
         let toi = match cand.shape {
             LocalShape::Cuboid(half) => Cuboid::new(half).cast_local_ray(&local, best, true),
             LocalShape::Cylinder {
@@ -350,6 +360,10 @@ struct Candidate {
     inv_rotation: Rotation,
     /// The camera origin in the collider's frame.
     local_origin: Vec3,
+    /// Whether the collider's rotation is not the identity.
+    turned: bool,
+    /// An unturned cuboid: its AABB is the shape.
+    axis_aligned_box: bool,
     aabb: Aabb,
     near: f32,
     /// Box centre in the camera frame and half extents in the world, for tile culling.
@@ -566,15 +580,19 @@ impl RayCaster {
                 continue;
             }
             let inv_rotation = cp.rotation.inverse();
+            let turned = inv_rotation != Rotation::IDENTITY;
+            let shape = LocalShape::of(handle, c.shape());
             // The box's nearest corner along the optical axis, less a margin far above the
             // rounding of any time of impact: no hit of the collider is nearer. Tighter than
             // the bounding sphere for flat boxes (floor, pack), so they sort behind what
             // stands on them.
             let box_near = centre.z - axis.dot(aabb.half_extents()) - NEAR_MARGIN;
             self.candidates.push(Candidate {
-                shape: LocalShape::of(handle, c.shape()),
+                shape,
                 inv_rotation,
                 local_origin: inv_rotation * (origin - cp.translation),
+                turned,
+                axis_aligned_box: !turned && matches!(shape, LocalShape::Cuboid(_)),
                 aabb,
                 near: box_near.max(centre.z - radius),
                 centre,
