@@ -3,8 +3,10 @@
 //! One ray per pixel through a pinhole (x right, y down, z along the optical axis). Each ray's
 //! direction is `R (x_n, y_n, 1)`, unnormalised, so the time of impact *is* the depth along the
 //! optical axis, with no division. Before casting, the colliders are culled to the view frustum
-//! (bounding spheres against the four side planes and the range) and sorted near to far; each
-//! ray then tests only the candidates whose box it crosses, nearer than its best hit so far.
+//! (their boxes against the four side planes, bounding spheres against the range) and sorted
+//! near to far by their box's nearest depth; each 8 x 8 tile of pixels keeps the candidates
+//! whose box meets its own frustum, and each ray then tests only those whose box it crosses,
+//! nearer than its best hit so far.
 //! The candidate buffer and ray directions are allocated once, so a render allocates nothing.
 //!
 //! Per candidate, what every ray of a render shares is resolved once: the shape (no collider
@@ -202,16 +204,26 @@ fn cast_pixel(
         if cand.near > best {
             break;
         }
-        // Slab test against the candidate's box.
-        let t0 = (cand.aabb.mins - origin) * inv_dir;
-        let t1 = (cand.aabb.maxs - origin) * inv_dir;
-        let tmin = t0.min(t1).max_element();
-        let tmax = t0.max(t1).min_element();
-        if tmax < tmin.max(0.0) || tmin > best {
-            continue;
+        // Slab test against the candidate's box; for a box that is its own AABB the cast
+        // below is that test already.
+        if !cand.axis_aligned_box {
+            let t0 = (cand.aabb.mins - origin) * inv_dir;
+            let t1 = (cand.aabb.maxs - origin) * inv_dir;
+            let tmin = t0.min(t1).max_element();
+            let tmax = t0.max(t1).min_element();
+            if tmax < tmin.max(0.0) || tmin > best {
+                continue;
+            }
         }
-        // What `Ray::inverse_transform_by(pose)` gives, with the origin part precomputed.
-        let local = Ray::new(cand.local_origin, cand.inv_rotation * dir);
+        // What `Ray::inverse_transform_by(pose)` gives, with the origin part precomputed (an
+        // identity rotation returns `dir` itself, up to the sign of a zero component, which
+        // no cast below tells apart).
+        let local_dir = if cand.turned {
+            cand.inv_rotation * dir
+        } else {
+            dir
+        };
+        let local = Ray::new(cand.local_origin, local_dir);
         let toi = match cand.shape {
             LocalShape::Cuboid(half) => Cuboid::new(half).cast_local_ray(&local, best, true),
             LocalShape::Cylinder {
@@ -348,11 +360,15 @@ struct Candidate {
     inv_rotation: Rotation,
     /// The camera origin in the collider's frame.
     local_origin: Vec3,
+    /// Whether the collider's rotation is not the identity.
+    turned: bool,
+    /// An unturned cuboid: its AABB is the shape.
+    axis_aligned_box: bool,
     aabb: Aabb,
     near: f32,
-    /// Bounding-sphere centre in the camera frame and radius, for tile culling.
+    /// Box centre in the camera frame and half extents in the world, for tile culling.
     centre: Vec3,
-    radius: f32,
+    half: Vec3,
 }
 
 /// Slack of a candidate's nearest depth, m.
@@ -555,23 +571,32 @@ impl RayCaster {
             if centre.z + radius < near || centre.z - radius > far {
                 continue;
             }
-            if camera.planes.iter().any(|n| n.dot(centre) < -radius) {
+            let half = aabb.half_extents();
+            if camera
+                .planes
+                .iter()
+                .any(|n| n.dot(centre) < -(rot * *n).abs().dot(half))
+            {
                 continue;
             }
             let inv_rotation = cp.rotation.inverse();
+            let turned = inv_rotation != Rotation::IDENTITY;
+            let shape = LocalShape::of(handle, c.shape());
             // The box's nearest corner along the optical axis, less a margin far above the
             // rounding of any time of impact: no hit of the collider is nearer. Tighter than
             // the bounding sphere for flat boxes (floor, pack), so they sort behind what
             // stands on them.
             let box_near = centre.z - axis.dot(aabb.half_extents()) - NEAR_MARGIN;
             self.candidates.push(Candidate {
-                shape: LocalShape::of(handle, c.shape()),
+                shape,
                 inv_rotation,
                 local_origin: inv_rotation * (origin - cp.translation),
+                turned,
+                axis_aligned_box: !turned && matches!(shape, LocalShape::Cuboid(_)),
                 aabb,
                 near: box_near.max(centre.z - radius),
                 centre,
-                radius,
+                half,
             });
         }
         self.candidates
@@ -594,10 +619,12 @@ impl RayCaster {
                     Vec3::new(0.0, 1.0, -y0).normalize(),
                     Vec3::new(0.0, -1.0, y1).normalize(),
                 ];
+                // Their normals in the world, made positive for the boxes' extents.
+                let world = planes.map(|n| (rot * n).abs());
                 let mut count = 0;
                 let mut overflow = false;
                 for (i, c) in self.candidates.iter().enumerate() {
-                    if planes.iter().all(|n| n.dot(c.centre) >= -c.radius) {
+                    if (0..4).all(|p| planes[p].dot(c.centre) >= -world[p].dot(c.half)) {
                         if count == TILE_MAX {
                             overflow = true;
                             break;
