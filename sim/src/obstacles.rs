@@ -2,8 +2,11 @@
 //! tool can push away.
 //!
 //! Placement is the scenario's (N(0, sigma^2) around the target bolt, random yaw); an
-//! obstacle that would overlap the target bolt's head starts on top of it instead, so no
-//! episode begins with interpenetration (which rapier resolves with a violent kick).
+//! obstacle whose footprint would overlap a bolt head starts on top of it instead, so no
+//! episode begins with interpenetration (which rapier resolves with a violent kick). Every
+//! kind starts in a pose it rests in on the pack (a loose bolt on a flat of its head and the
+//! end of its shank), so a frame rendered before any step shows it where physics leaves it;
+//! only one lying on a head settles (tilts off it) in the first steps.
 
 use glamx::{DQuat, DVec3};
 use rapier3d::prelude::*;
@@ -57,12 +60,18 @@ impl ObstacleSpec {
         Ok(())
     }
 
-    /// Half height when lying in its rest pose, m.
+    /// Height of its body origin above the surface it rests on, m.
     pub fn half_height(&self) -> f64 {
         match self.kind {
             ObstacleKind::WoodenBlock => 0.5 * self.size_m[2],
             ObstacleKind::Nut => 0.5 * NUT_HEIGHT,
-            ObstacleKind::Bolt => NUT_AF / 3f64.sqrt(),
+            ObstacleKind::Bolt => {
+                // The lower of the two contacts: the head flat's edge towards the shank
+                // (0.5 * LOOSE_BOLT_SPAN - LOOSE_BOLT_HEAD from the origin along x) and the
+                // shank's end, at the same height by the choice of the tilt.
+                let (s, c) = loose_bolt_tilt().sin_cos();
+                0.5 * NUT_AF * c - (0.5 * LOOSE_BOLT_SPAN - LOOSE_BOLT_HEAD) * s
+            }
         }
     }
 
@@ -71,17 +80,54 @@ impl ObstacleSpec {
         match self.kind {
             ObstacleKind::WoodenBlock => 0.5 * self.size_m[0].hypot(self.size_m[1]),
             ObstacleKind::Nut => NUT_AF / 3f64.sqrt(),
-            ObstacleKind::Bolt => 0.5 * (LOOSE_BOLT_LENGTH + LOOSE_BOLT_HEAD),
+            ObstacleKind::Bolt => 0.5 * LOOSE_BOLT_SPAN,
         }
     }
+
+    /// True when its footprint, centred at `centre` (x, y) and turned by `yaw`, comes within
+    /// `radius` of `point` (x, y): it would stand on a bolt head there.
+    pub fn footprint_reaches(
+        &self,
+        centre: [f64; 2],
+        yaw: f64,
+        point: [f64; 2],
+        radius: f64,
+    ) -> bool {
+        // The point in the obstacle's frame.
+        let (dx, dy) = (point[0] - centre[0], point[1] - centre[1]);
+        let (s, c) = yaw.sin_cos();
+        let (x, y) = (c * dx + s * dy, -s * dx + c * dy);
+        match self.kind {
+            ObstacleKind::WoodenBlock => {
+                let ox = (x.abs() - 0.5 * self.size_m[0]).max(0.0);
+                let oy = (y.abs() - 0.5 * self.size_m[1]).max(0.0);
+                ox.hypot(oy) < radius
+            }
+            ObstacleKind::Nut => x.hypot(y) < NUT_AF / 3f64.sqrt() + radius,
+            // Along its local x, as wide as its head.
+            ObstacleKind::Bolt => {
+                let ox = (x.abs() - 0.5 * LOOSE_BOLT_SPAN).max(0.0);
+                ox.hypot(y) < NUT_AF / 3f64.sqrt() + radius
+            }
+        }
+    }
+}
+
+/// Tilt of a loose bolt about its body y axis at rest, rad: on the flat of its head (the
+/// edge towards the shank) and the end of its shank.
+fn loose_bolt_tilt() -> f64 {
+    (0.5 * NUT_AF - LOOSE_BOLT_RADIUS).atan2(LOOSE_BOLT_LENGTH)
 }
 
 /// M8 nut: 13 mm across flats, 6.5 mm high.
 const NUT_AF: f64 = 0.013;
 const NUT_HEIGHT: f64 = 0.0065;
-/// M8 x 30 bolt: shank length and head height.
+/// M8 x 30 bolt: shank length and radius, head height, and its whole length (head and
+/// shank), centred on the body origin.
 const LOOSE_BOLT_LENGTH: f64 = 0.03;
+const LOOSE_BOLT_RADIUS: f64 = 0.004;
 const LOOSE_BOLT_HEAD: f64 = 0.0053;
+const LOOSE_BOLT_SPAN: f64 = LOOSE_BOLT_LENGTH + LOOSE_BOLT_HEAD;
 const STEEL: f32 = 7850.0;
 const WOOD: f32 = 600.0;
 
@@ -133,18 +179,31 @@ pub fn build(
             }
         }
         ObstacleKind::Bolt => {
-            // Lying along its local x: shank cylinder and hex head.
-            let shank = ColliderBuilder::cylinder(0.5 * LOOSE_BOLT_LENGTH as f32, 0.004)
-                .rotation(Vec3::new(0.0, 0.0, std::f32::consts::FRAC_PI_2))
-                .translation(Vec3::new(0.5 * LOOSE_BOLT_HEAD as f32, 0.0, 0.0))
-                .density(STEEL);
+            // Lying along its local x, head at -x, tilted about y so that a flat of the head
+            // and the end of the shank rest on the surface below.
+            let tilt = DQuat::from_rotation_y(loose_bolt_tilt());
+            let at = |x: f64, q: DQuat| {
+                Pose::from_parts(
+                    (tilt * DVec3::new(x, 0.0, 0.0)).as_vec3(),
+                    (tilt * q).as_quat(),
+                )
+            };
+            let shank =
+                ColliderBuilder::cylinder(0.5 * LOOSE_BOLT_LENGTH as f32, LOOSE_BOLT_RADIUS as f32)
+                    .position(at(
+                        0.5 * LOOSE_BOLT_HEAD,
+                        DQuat::from_rotation_z(std::f64::consts::FRAC_PI_2),
+                    ))
+                    .density(STEEL);
             shapes.push(shank);
             if let Some(head) =
                 ColliderBuilder::convex_hull(&hex_prism_points(NUT_AF, LOOSE_BOLT_HEAD))
             {
+                // The prism's axis along x, a flat (not a corner) facing down.
+                let q = DQuat::from_rotation_y(std::f64::consts::FRAC_PI_2)
+                    * DQuat::from_rotation_z(std::f64::consts::FRAC_PI_6);
                 shapes.push(
-                    head.rotation(Vec3::new(0.0, std::f32::consts::FRAC_PI_2, 0.0))
-                        .translation(Vec3::new(-(0.5 * LOOSE_BOLT_LENGTH) as f32, 0.0, 0.0))
+                    head.position(at(-0.5 * LOOSE_BOLT_LENGTH, q))
                         .density(STEEL),
                 );
             }
@@ -154,4 +213,62 @@ pub fn build(
         world.insert_collider(tag(s), Some(body));
     }
     body
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn spec(kind: ObstacleKind) -> ObstacleSpec {
+        ObstacleSpec {
+            kind,
+            sigma_m: 0.0,
+            offset_m: [0.0; 2],
+            size_m: default_block(),
+        }
+    }
+
+    #[test]
+    fn a_footprint_reaches_a_head_only_where_it_overlaps_it() {
+        // A 40 x 25 mm block: its bounding circle (23.6 mm) reaches a head 25 mm away along
+        // its short side, its footprint does not.
+        let block = spec(ObstacleKind::WoodenBlock);
+        let r = 0.0075;
+        assert!(!block.footprint_reaches([0.0, 0.0], 0.0, [0.0, 0.021], r));
+        assert!(block.footprint_reaches([0.0, 0.0], 0.0, [0.0, 0.019], r));
+        assert!(block.footprint_reaches([0.0, 0.0], 0.0, [0.026, 0.0], r));
+        // Turned by 90 degrees its long side faces y.
+        let quarter = std::f64::consts::FRAC_PI_2;
+        assert!(block.footprint_reaches([0.0, 0.0], quarter, [0.0, 0.026], r));
+        let bolt = spec(ObstacleKind::Bolt);
+        assert!(bolt.footprint_reaches([0.0, 0.0], 0.0, [0.03, 0.0], r));
+        assert!(!bolt.footprint_reaches([0.0, 0.0], 0.0, [0.0, 0.016], r));
+        let nut = spec(ObstacleKind::Nut);
+        assert!(nut.footprint_reaches([0.0, 0.0], 1.0, [0.0, 0.0145], r));
+        assert!(!nut.footprint_reaches([0.0, 0.0], 1.0, [0.0, 0.0155], r));
+    }
+
+    #[test]
+    fn a_loose_bolt_rests_on_its_head_flat_and_its_shank_end() {
+        let s = spec(ObstacleKind::Bolt);
+        let mut world = PhysicsWorld::new();
+        let body = build(
+            &s,
+            0,
+            DVec3::new(0.0, 0.0, s.half_height()),
+            DQuat::IDENTITY,
+            &mut world,
+        );
+        // The lowest point of each collider is at the surface (z = 0).
+        let mut lows = Vec::new();
+        for (_, c) in world.colliders.iter() {
+            let pose = world.bodies[body].position()
+                * c.position_wrt_parent().copied().unwrap_or_default();
+            lows.push(c.shape().compute_aabb(&pose).mins.z);
+        }
+        assert_eq!(lows.len(), 2);
+        for z in lows {
+            assert!(z.abs() < 1e-6, "{z}");
+        }
+    }
 }

@@ -267,8 +267,7 @@ impl World {
         for (i, o) in draw.obstacles.iter().enumerate() {
             let ospec = &scenario.obstacles[o.spec];
             let on_head = draw.bolts.iter().any(|b| {
-                (b.seat.x - o.xy[0]).hypot(b.seat.y - o.xy[1])
-                    < ospec.footprint_radius() + spec.corner_radius()
+                ospec.footprint_reaches(o.xy, o.yaw, [b.seat.x, b.seat.y], spec.corner_radius())
             });
             let z =
                 top + ospec.half_height() + if on_head { spec.head_height_m } else { 0.0 } + 1e-4;

@@ -354,6 +354,31 @@ fn a_pushed_block_moves() {
 }
 
 #[test]
+fn obstacles_beside_the_head_start_where_physics_leaves_them() {
+    use sim::obstacles::ObstacleKind;
+    for (kind, offset, yaw_seed) in [
+        (ObstacleKind::WoodenBlock, [0.0, -0.025], 1),
+        (ObstacleKind::Nut, [0.02, 0.0], 2),
+        (ObstacleKind::Bolt, [-0.005, 0.022], 3),
+    ] {
+        let mut s = scenario("obstacle");
+        s.obstacles[0].kind = kind;
+        s.obstacles[0].sigma_m = 0.0;
+        s.obstacles[0].offset_m = offset;
+        let mut w = World::from_scenario(&s, yaw_seed).unwrap();
+        let body = w.obstacle_bodies().next().unwrap();
+        let start = *w.physics().bodies[body].position();
+        let q0 = s.arm.initial_q;
+        run(&mut w, 300, |w, t| hold(w, &q0, t));
+        let end = *w.physics().bodies[body].position();
+        let moved = (end.translation - start.translation).length();
+        let turned = (end.rotation * start.rotation.inverse()).xyz().length() * 2.0;
+        assert!(moved < 3e-4, "{kind:?} moved {moved} m");
+        assert!(turned < 0.01, "{kind:?} turned {turned} rad");
+    }
+}
+
+#[test]
 fn another_seven_dof_urdf_runs_without_code_changes() {
     let s = scenario("accurate");
     let path: PathBuf = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/arm7.urdf");
