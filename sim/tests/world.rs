@@ -15,6 +15,13 @@ fn scenario(name: &str) -> Scenario {
     Scenario::from_file(&path).unwrap_or_else(|e| panic!("{e}"))
 }
 
+/// A shipped scenario with its sensor noise off, for tests of exact geometry.
+fn noiseless(name: &str) -> Scenario {
+    let mut s = scenario(name);
+    s.noise = sim::noise::NoiseSpec::default();
+    s
+}
+
 /// PD to `target` plus gravity compensation: the controller stub of these tests.
 fn hold(world: &World, target: &[f64; NUM_JOINTS], tick: u64) -> JointCommand {
     let s = world.measure(tick);
@@ -117,7 +124,7 @@ fn record(name: &str, seed: u64, ticks: u64) -> (Vec<Vec<u64>>, Vec<u32>) {
         states.push(bits(&w.measure(t)));
         if t % 33 == 0 {
             w.render(CameraId::Wrist, &mut frame);
-            pixels.extend(frame.depth[..64 * 64].iter().map(|d| d.to_bits()));
+            pixels.extend(frame.pixels().unwrap().iter().map(|d| d.to_bits()));
             w.render(CameraId::Global, &mut frame);
             pixels.extend(
                 frame.depth[..128 * 128]
@@ -161,7 +168,7 @@ fn plane_pixel(cam: DVec3, fx: f64, cx: f64, u: usize, v: usize, z: f64) -> (f64
 
 #[test]
 fn a_rendered_depth_image_of_a_known_scene_has_exact_depths() {
-    let s = scenario("accurate");
+    let s = noiseless("accurate");
     let mut w = World::from_scenario(&s, 1).unwrap();
     let mut frame = DepthFrame::empty(CameraId::Global, 1, 1).unwrap();
     w.render(CameraId::Global, &mut frame);
@@ -199,7 +206,7 @@ fn a_rendered_depth_image_of_a_known_scene_has_exact_depths() {
     w.render(CameraId::Wrist, &mut frame);
     let px = frame.pixels().unwrap();
     let valid = px.iter().filter(|d| **d > 0.0).count();
-    assert!(valid > 64 * 64 / 2, "{valid}");
+    assert!(valid > px.len() / 2, "{valid}");
 }
 
 /// The world point a pixel of `frame` sees (None without a return).
@@ -258,7 +265,7 @@ fn assert_head_and_surroundings_in_view(w: &mut World, radius: f64) -> usize {
 fn the_wrist_camera_sees_the_bolt_head_and_the_pack_top_around_it() {
     // xmate7's camera beside the socket, pitched towards the tool axis, with the socket tip
     // 30 mm above the head (the scenario's start).
-    let s = scenario("accurate");
+    let s = noiseless("accurate");
     assert_eq!(s.cameras.wrist.mount_frame.as_deref(), Some("wrist_camera"));
     let mut w = World::from_scenario(&s, 1).unwrap();
     assert_head_and_surroundings_in_view(&mut w, 0.025);
@@ -277,7 +284,7 @@ fn hover_pose(w: &World, hover: f64, offset: [f64; 2], yaw: f64) -> glamx::DPose
 
 #[test]
 fn the_tool_tip_can_be_placed_and_the_camera_sees_the_head_from_every_hover_pose() {
-    let s = scenario("accurate");
+    let s = noiseless("accurate");
     let mut w = World::from_scenario(&s, 1).unwrap();
     let tick = w.tick();
     for hover in [0.03, 0.055, 0.08] {
@@ -417,7 +424,7 @@ fn the_flange_sensor_feels_the_tool_weight_at_rest() {
 fn a_malformed_scenario_names_the_file_and_field() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/accurate.toml");
     let text = std::fs::read_to_string(&path).unwrap();
-    let broken = text.replacen("width = 64", "width = 640", 1);
+    let broken = text.replacen("width = 96", "width = 640", 1);
     let err = Scenario::from_str_at(&broken, Path::new("x/bad.toml")).unwrap_err();
     let line = broken.lines().position(|l| l == "width = 640").unwrap() + 1;
     assert_eq!(
