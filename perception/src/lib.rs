@@ -1,8 +1,10 @@
 //! The perception process: a `PredicateBelief` for every wrist depth frame.
 //!
-//! The neural predicates (`target_aim`, `target_clear`) and the geometric outputs plug into
-//! [`frame_loop`]; until a model is loaded the belief is the uninformative prior, flagged as
-//! such, with the frame's valid-pixel fraction.
+//! [`geometry`] turns the wrist depth image into the bolt head's offset from the tool axis
+//! and the obstacles around it, by plain image processing; [`frame_loop`] puts them into the
+//! belief of every frame. The neural predicates (`target_aim`, `target_clear`) plug in there
+//! too; until a model is loaded they are the uninformative prior, flagged as such.
 
 pub mod depth_stats;
 pub mod frame_loop;
+pub mod geometry;
