@@ -262,6 +262,10 @@ fn assert_box_matches(label: &str, o: &ObstacleEstimate, truth: (DVec3, DVec3), 
 #[test]
 fn obstacles_beside_the_bolt_are_found_where_they_lie_and_the_head_still_is() {
     for (kind, offset, seed) in [
+        // Touching the head, nearly: a block's long side 1 mm from its corners, a nut's
+        // corners 0.5 mm from the head's.
+        (ObstacleKind::WoodenBlock, [0.0, -0.0215], 11),
+        (ObstacleKind::Nut, [0.0155, 0.0], 12),
         (ObstacleKind::WoodenBlock, [0.0, -0.027], 1),
         (ObstacleKind::WoodenBlock, [0.03, 0.01], 2),
         (ObstacleKind::Nut, [0.018, 0.0], 3),

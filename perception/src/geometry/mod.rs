@@ -11,7 +11,8 @@
 //!    from the frame's `camera_pose`): RANSAC, then least squares over its inliers. Its RMS
 //!    residual is the depth noise the later thresholds scale with.
 //! 3. The bolt head is a hex prism standing on that plane. Its top face is a connected set of
-//!    pixels one head height above the plane. For each of them the pixel's *ray* (not the
+//!    pixels one head height above the plane, away from anything taller (whose faces pass
+//!    through that height too). For each of them the pixel's *ray* (not the
 //!    noisy depth) is cut with the plane at head height; a component counts as the head when
 //!    the area and spread of those points, weighted by each pixel's footprint, match the
 //!    hexagon's, and the one nearest the tool axis wins. Its centroid starts (and is the
@@ -79,8 +80,9 @@ pub struct GeometryConfig {
     pub head_height_std_m: f64,
     /// The pack-top plane fit.
     pub plane: PlaneFitOptions,
-    /// Half width of the height band of the head's top face, at least, m (widened to 2.5
-    /// times the plane's RMS on noisy frames).
+    /// Half width of the height band of the head's top face, at least, m (widened to twice
+    /// the plane's RMS on noisy frames). Narrow enough to keep out the top of a loose nut
+    /// (6.5 mm high) beside the head.
     pub head_band_m: f64,
     /// A component is a head when its area is within this factor of the hexagon's (either
     /// way: dropped pixels shrink it, the face's edge pixels grow it).
@@ -102,7 +104,7 @@ impl Default for GeometryConfig {
             head: HeadSpec::M8,
             head_height_std_m: 0.1e-3,
             plane: PlaneFitOptions::default(),
-            head_band_m: 1.0e-3,
+            head_band_m: 0.6e-3,
             head_area_factor: 1.6,
             search_radius_m: 0.02,
             raised_min_m: 1.5e-3,
@@ -214,6 +216,11 @@ const SCENE: u8 = 2;
 /// Most side-face pixels the fit reads.
 const MAX_HEAD_SAMPLES: usize = 4096;
 
+/// Pixels this close to something taller than the head (by at least [`TALL_MARGIN_M`]) are
+/// not taken for the head's faces.
+const NEAR_TALL_PIXELS: usize = 2;
+const TALL_MARGIN_M: f64 = 0.9e-3;
+
 /// Smallest lateral uncertainty claimed for the fitted centre, m.
 const QUANTISATION_FLOOR_M: f64 = 0.05e-3;
 
@@ -262,6 +269,9 @@ pub struct WristGeometry {
     dirs: Vec<[f32; 3]>,
     heights: Vec<f32>,
     class: Vec<u8>,
+    /// Near something taller than the head; and a scratch mask for computing it.
+    near_tall: Vec<bool>,
+    row_pass: Vec<bool>,
     /// Side-face points around the head, plane coordinates.
     samples: Vec<Vector2<f64>>,
     /// Indices of the SCENE pixels.
@@ -292,6 +302,8 @@ impl WristGeometry {
             dirs: vec![[0.0; 3]; n],
             heights: vec![0.0; n],
             class: vec![NO_RETURN; n],
+            near_tall: vec![false; n],
+            row_pass: vec![false; n],
             samples: Vec::with_capacity(MAX_HEAD_SAMPLES),
             scene: Vec::with_capacity(n),
             components: Components::with_capacity(n),
@@ -330,7 +342,7 @@ impl WristGeometry {
         for &i in &self.scene {
             let i = i as usize;
             let z = self.heights[i] as f64;
-            if !(z > edge && z < head.height_m - edge) {
+            if !(z > edge && z < head.height_m - edge) || self.near_tall[i] {
                 continue;
             }
             let point = to_plane(&v3(self.points[i]));
@@ -356,6 +368,37 @@ impl WristGeometry {
         ) {
             Some(f) => (f.centre, f.std.map(|s| s.hypot(QUANTISATION_FLOOR_M))),
             None => (start, Vector2::repeat(start_std)),
+        }
+    }
+
+    /// Sets `near_tall` for every pixel within [`NEAR_TALL_PIXELS`] of a scene pixel higher
+    /// than `tall` above the plane (a square neighbourhood, by two one-dimensional passes).
+    fn mark_near_tall(&mut self, width: usize, height: usize, tall: f64) {
+        let n = width * height;
+        let r = NEAR_TALL_PIXELS;
+        let is_tall = |i: usize| self.class[i] == SCENE && self.heights[i] as f64 > tall;
+        // A tall pixel counts with a tall 4-neighbour: a lone one is noise.
+        for i in 0..n {
+            let (u, v) = (i % width, i / width);
+            self.row_pass[i] = is_tall(i)
+                && ((u > 0 && is_tall(i - 1))
+                    || (u + 1 < width && is_tall(i + 1))
+                    || (v > 0 && is_tall(i - width))
+                    || (v + 1 < height && is_tall(i + width)));
+        }
+        // Rows, then columns.
+        for v in 0..height {
+            for u in 0..width {
+                let (a, b) = (u.saturating_sub(r), (u + r).min(width - 1));
+                self.near_tall[v * width + u] = (a..=b).any(|x| self.row_pass[v * width + x]);
+            }
+        }
+        self.row_pass[..n].copy_from_slice(&self.near_tall[..n]);
+        for v in 0..height {
+            let (a, b) = (v.saturating_sub(r), (v + r).min(height - 1));
+            for u in 0..width {
+                self.near_tall[v * width + u] = (a..=b).any(|y| self.row_pass[y * width + u]);
+            }
         }
     }
 
@@ -447,10 +490,16 @@ impl WristGeometry {
 
         // 3. The head.
         let head = self.config.head;
-        let band = self.config.head_band_m.max(2.5 * fit.rms_m);
-        let (heights, class) = (&self.heights, &self.class);
-        let on_top =
-            |i: usize| class[i] == SCENE && (heights[i] as f64 - head.height_m).abs() < band;
+        let band = self.config.head_band_m.max(2.0 * fit.rms_m);
+        // A taller object's faces pass through the head's height too, in a band of pixels
+        // that may touch the head's top face in the image: pixels near anything taller are
+        // neither top face nor side face.
+        let tall = head.height_m + TALL_MARGIN_M.max(1.5 * band);
+        self.mark_near_tall(width, height, tall);
+        let (heights, class, near_tall) = (&self.heights, &self.class, &self.near_tall);
+        let on_top = |i: usize| {
+            class[i] == SCENE && (heights[i] as f64 - head.height_m).abs() < band && !near_tall[i]
+        };
         let count = self.components.label(width, height, on_top);
         let pixel_area = 1.0 / (k.fx * k.fy);
         for b in &mut self.blobs[..=count] {
