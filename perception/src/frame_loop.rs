@@ -1,19 +1,54 @@
-//! The loop: one `PredicateBelief` for every wrist frame, stamped with the frame's tick.
+//! The loop: one `PredicateBelief` for every wrist frame, stamped with the frame's tick,
+//! carrying the geometry of that frame.
 
 use std::time::Duration;
 
-use services::clock::since_ns;
+use services::clock::{monotonic_ns, since_ns};
 use services::metrics::SequenceCount;
 use services::process::{BodyError, ProcessContext};
 use services::{EpisodeFollower, LatencyHistogram, topics};
+use shared_types::{DepthFrame, PredicateBelief};
 
 use crate::depth_stats::{MIN_VALID_FRACTION, belief_without_model};
+use crate::geometry::{FrameError, WristGeometry};
 
 const WAIT_SLICE: Duration = Duration::from_millis(50);
+
+/// What one wrist frame gave.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FrameBelief {
+    /// The belief to publish.
+    pub belief: PredicateBelief,
+    /// Why the frame's geometry could not be read, if it could not (the belief then has
+    /// `NO_BOLT` and no obstacles).
+    pub refused: Option<FrameError>,
+}
+
+/// The belief about one wrist frame: the neural predicates' uninformed prior (`NO_MODEL`:
+/// no model is loaded yet) with the frame's valid-pixel fraction, and the bolt offset, its
+/// uncertainty and the obstacles from `geometry` (`NO_BOLT` cleared when the head is found).
+/// Allocates nothing.
+pub fn belief_for_frame(frame: &DepthFrame, geometry: &mut WristGeometry) -> FrameBelief {
+    let mut belief = belief_without_model(frame);
+    match geometry.estimate(frame) {
+        Ok(scene) => {
+            scene.write_into(&mut belief);
+            FrameBelief {
+                belief,
+                refused: None,
+            }
+        }
+        Err(e) => FrameBelief {
+            belief,
+            refused: Some(e),
+        },
+    }
+}
 
 /// Runs until the episode ends, a stop is requested, or the robot side is lost.
 pub fn run(
     ctx: &mut ProcessContext,
+    geometry: &mut WristGeometry,
     peer_timeout: Duration,
     startup: Duration,
 ) -> Result<(), BodyError> {
@@ -27,9 +62,13 @@ pub fn run(
     let mut follower = EpisodeFollower::new(p, &ctx.stop, peer_timeout, startup)?;
 
     let mut frame_hop = LatencyHistogram::new("frame->perception");
+    let mut compute = LatencyHistogram::new("perception compute");
     let mut wrist_frames = 0u64;
     let mut global = SequenceCount::default();
     let mut low_confidence = 0u64;
+    let mut bolt_frames = 0u64;
+    let mut obstacle_frames = 0u64;
+    let mut refused_frames = 0u64;
 
     let result: Result<(), BodyError> = loop {
         // Drained on every pass, also while idle: iceoryx2 completes a subscriber's connection
@@ -39,15 +78,32 @@ pub fn run(
         }
         // Analysed in place: a frame is 64 KiB and need not be copied out of shared memory.
         let got = wrist_rx.recv_timeout_with(WAIT_SLICE, |frame| {
-            (since_ns(frame.header.stamp_ns), belief_without_model(frame))
+            let hop = since_ns(frame.header.stamp_ns);
+            let t0 = monotonic_ns();
+            let out = belief_for_frame(frame, geometry);
+            (hop, since_ns(t0), out)
         });
         match got {
-            Ok(Some((hop_ns, belief))) => {
+            Ok(Some((hop_ns, compute_ns, out))) => {
                 frame_hop.record_ns(hop_ns);
+                compute.record_ns(compute_ns);
                 follower.heard();
                 wrist_frames += 1;
+                let belief = out.belief;
                 if belief.valid_fraction < MIN_VALID_FRACTION {
                     low_confidence += 1;
+                }
+                if belief.flags & shared_types::belief_flags::NO_BOLT == 0 {
+                    bolt_frames += 1;
+                }
+                if belief.num_obstacles > 0 {
+                    obstacle_frames += 1;
+                }
+                if let Some(e) = out.refused {
+                    refused_frames += 1;
+                    if refused_frames == 1 {
+                        tracing::warn!("wrist frame of tick {} refused: {e}", belief.header.tick);
+                    }
                 }
                 if let Err(e) = belief_tx.send(&belief) {
                     break Err(e.into());
@@ -72,6 +128,9 @@ pub fn run(
     r.count("global_frames_missed", global.missed);
     r.count("beliefs", wrist_frames);
     r.count("low_confidence_frames", low_confidence);
-    r.latency = vec![frame_hop.summary()];
+    r.count("bolt_frames", bolt_frames);
+    r.count("obstacle_frames", obstacle_frames);
+    r.count("refused_frames", refused_frames);
+    r.latency = vec![frame_hop.summary(), compute.summary()];
     result
 }

@@ -318,15 +318,23 @@ fn a_bolt_far_off_the_tool_axis_is_not_the_target_but_an_obstacle() {
 }
 
 #[test]
-fn a_found_head_goes_into_the_belief() {
+fn a_found_head_goes_into_the_belief_of_the_frame() {
     let s = scenario("accurate", true);
     let mut w = World::from_scenario(&s, 1).unwrap();
     place(&mut w, 0.04, [0.004, 0.0], 0.0);
-    let frame = render(&mut w);
+    let mut frame = render(&mut w);
+    frame.header.tick = 4242;
     let mut est = estimator();
-    let scene = est.estimate(&frame).unwrap();
-    let mut belief = PredicateBelief::uninformed(frame.header.tick);
-    scene.write_into(&mut belief);
+    let out = perception::frame_loop::belief_for_frame(&frame, &mut est);
+    assert_eq!(out.refused, None);
+    let belief = out.belief;
+    assert_eq!(belief.header.tick, 4242);
+    assert!(belief.valid_fraction > 0.95, "{}", belief.valid_fraction);
+    // The neural predicates are not there yet: the prior, flagged.
+    assert_eq!(
+        (belief.target_aim, belief.target_clear),
+        ([0.5, 0.5], [0.5, 0.5])
+    );
     assert_eq!(belief.flags & belief_flags::NO_BOLT, 0);
     assert_ne!(belief.flags & belief_flags::NO_MODEL, 0);
     let truth = true_offset(&w);
@@ -365,6 +373,15 @@ fn frames_that_are_not_usable_are_refused_without_a_panic() {
     }
     let scene = est.estimate(&f).unwrap();
     assert!(scene.plane.is_none() && scene.head.is_none());
+    // In the belief: no bolt, low confidence, and a refused frame says why.
+    let out = perception::frame_loop::belief_for_frame(&f, &mut est);
+    assert_ne!(out.belief.flags & belief_flags::NO_BOLT, 0);
+    assert_ne!(out.belief.flags & belief_flags::LOW_CONFIDENCE, 0);
+    let mut corrupt = good.clone();
+    corrupt.height = 0;
+    let out = perception::frame_loop::belief_for_frame(&corrupt, &mut est);
+    assert!(matches!(out.refused, Some(FrameError::BadSize { .. })));
+    assert_ne!(out.belief.flags & belief_flags::NO_BOLT, 0);
     // And the good frame still gives its head afterwards.
     assert!(est.estimate(&good).unwrap().head.is_some());
 }

@@ -53,6 +53,11 @@ fn the_set_runs_ten_seconds_of_sim_time_in_lock_step_and_stops_cleanly() {
     let per = report(&reports, "perception");
     assert_eq!(counter(&per, "beliefs"), 304, "one belief per frame");
     assert_eq!(
+        counter(&per, "refused_frames"),
+        0,
+        "every wrist frame is usable"
+    );
+    assert_eq!(
         counter(&per, "global_frames") + counter(&per, "global_frames_missed"),
         304
     );
