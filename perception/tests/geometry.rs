@@ -385,3 +385,32 @@ fn frames_that_are_not_usable_are_refused_without_a_panic() {
     // And the good frame still gives its head afterwards.
     assert!(est.estimate(&good).unwrap().head.is_some());
 }
+
+/// The data set's images and labels agree with what the estimator reads from the images:
+/// where the head is clear, its estimated offset is the label's.
+#[test]
+fn data_set_samples_agree_with_the_estimator() {
+    let s = scenario("obstacle", true);
+    let model = ArmModel::from_file(&s.urdf_path(), &s.load_options()).unwrap();
+    let mut frame = Box::new(DepthFrame::empty(CameraId::Wrist, 1, 1).unwrap());
+    let mut est = estimator();
+    let mut compared = 0;
+    for index in 0..60 {
+        let label =
+            sim::dataset::make_sample(&s, &model, 17, index, (0.03, 0.08), &mut frame).unwrap();
+        // Nothing within 5 mm of the clearance zone: the head is in plain view.
+        if label.obstacles.iter().any(|o| o.gap_mm < 5.0) {
+            continue;
+        }
+        let head = est
+            .estimate(&frame)
+            .unwrap()
+            .head
+            .expect("a head in plain view");
+        let truth = v(label.bolt_in_tool_mm) * 1e-3;
+        let e = DVec3::new(head.centre.x, head.centre.y, head.centre.z) - truth;
+        assert!(e.length() < 0.3e-3, "sample {index}: off by {e}");
+        compared += 1;
+    }
+    assert!(compared >= 15, "{compared} samples compared");
+}

@@ -19,6 +19,7 @@ pub mod bench;
 pub mod bolt;
 pub mod camera;
 pub mod command_watch;
+pub mod dataset;
 pub mod kinematics;
 pub mod noise;
 pub mod nutrunner;

@@ -1,4 +1,5 @@
-//! `sim`: the simulator process of the set, and `sim bench`, the world's real-time factor.
+//! `sim`: the simulator process of the set, `sim bench`, the world's real-time factor, and
+//! `sim dataset`, labelled wrist images for the neural predicates.
 
 use std::process::ExitCode;
 use std::time::Duration;
@@ -36,6 +37,33 @@ enum Command {
         #[arg(long)]
         extended: bool,
     },
+    /// Write wrist depth images (.npy) with ground-truth `target_aim` / `target_clear`
+    /// labels (labels.jsonl) and the set's description (meta.json) into a directory; see
+    /// `sim::dataset` for the sampling and the formats.
+    Dataset(DatasetArgs),
+}
+
+#[derive(Debug, clap::Args)]
+struct DatasetArgs {
+    /// Samples to write.
+    #[arg(long)]
+    n: usize,
+    /// Seed of the set: with the scenario and the count it fixes every byte.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Output directory (created if missing; existing files of the same names are replaced).
+    #[arg(long)]
+    out: std::path::PathBuf,
+    /// Scenario: a shipped one (accurate, inaccurate, obstacle, pack) or a TOML file. Its
+    /// pack, bolts, camera and noise are used; its obstacles are replaced by the sampled ones.
+    #[arg(long, default_value = "obstacle")]
+    scenario: String,
+    /// Hover height range of the socket tip above the head top, mm: MIN,MAX.
+    #[arg(long, value_delimiter = ',', default_values_t = [30.0, 80.0])]
+    hover_mm: Vec<f64>,
+    /// Worker threads.
+    #[arg(long, default_value_t = 1)]
+    jobs: usize,
 }
 
 #[derive(Debug, clap::Args)]
@@ -77,7 +105,58 @@ fn main() -> ExitCode {
                 ExitCode::FAILURE
             }
         },
+        Some(Command::Dataset(args)) => run_dataset(&args),
         None => run_process(cli.run),
+    }
+}
+
+fn run_dataset(args: &DatasetArgs) -> ExitCode {
+    let path = scenario_path(&args.scenario);
+    let scenario = match Scenario::from_file(&path) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("sim dataset: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let &[hover_min, hover_max] = args.hover_mm.as_slice() else {
+        eprintln!(
+            "sim dataset: --hover-mm takes MIN,MAX, got {} values",
+            args.hover_mm.len()
+        );
+        return ExitCode::from(2);
+    };
+    let options = sim::dataset::DatasetOptions {
+        n: args.n,
+        seed: args.seed,
+        out: args.out.clone(),
+        hover_m: (hover_min * 1e-3, hover_max * 1e-3),
+        jobs: args.jobs,
+    };
+    let progress = |done: usize| eprintln!("sim dataset: {done} of {}", args.n);
+    match sim::dataset::generate(&scenario, &path, &options, progress) {
+        Ok(summary) => {
+            let m = &summary.meta;
+            println!(
+                "{} samples ({}x{}) in {}: target_aim true {} ({:.0} %), target_clear true {} ({:.0} %), {} settled by physics; {:.1} s wall ({:.1} ms per sample)",
+                m.n,
+                m.width,
+                m.height,
+                args.out.display(),
+                m.aim_true,
+                100.0 * m.aim_true as f64 / m.n as f64,
+                m.clear_true,
+                100.0 * m.clear_true as f64 / m.n as f64,
+                summary.settled,
+                summary.wall_s,
+                1e3 * summary.wall_s / m.n as f64,
+            );
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("sim dataset: {e}");
+            ExitCode::FAILURE
+        }
     }
 }
 

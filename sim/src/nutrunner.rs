@@ -92,6 +92,14 @@ impl NutrunnerSpec {
         self.socket_clearance_m + self.compliance_m
     }
 
+    /// Radius of the socket's clearance zone around the bolt axis, m: the socket's outer
+    /// radius plus the engagement tolerance. A socket that engages is off the bolt axis by at
+    /// most the tolerance, so on its way down over the head it sweeps this disc around the
+    /// axis; anything whose footprint reaches into it is in the way (`target_clear` is false).
+    pub fn clearance_zone_radius(&self) -> f64 {
+        self.socket_outer_radius_m + self.engagement_tolerance()
+    }
+
     /// The socket tip frame in the flange frame: along flange z, same orientation.
     pub fn tip_in_flange(&self) -> DPose3 {
         DPose3::from_translation(DVec3::new(0.0, 0.0, self.length_m))

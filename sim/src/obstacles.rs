@@ -39,9 +39,13 @@ pub struct ObstacleSpec {
     /// For a wooden block: its size, m (default 40 x 25 x 20 mm).
     #[serde(default = "default_block")]
     pub size_m: [f64; 3],
+    /// Its rotation about the vertical, deg (default: drawn uniformly from the seed).
+    #[serde(default)]
+    pub yaw_deg: Option<f64>,
 }
 
-fn default_block() -> [f64; 3] {
+/// The default wooden block's size, m.
+pub fn default_block() -> [f64; 3] {
     [0.04, 0.025, 0.02]
 }
 
@@ -50,6 +54,9 @@ impl ObstacleSpec {
     pub fn validate(&self) -> Result<(), (&'static str, String)> {
         if !(self.sigma_m.is_finite() && self.sigma_m >= 0.0) {
             return Err(("sigma_m", format!("must be >= 0, got {}", self.sigma_m)));
+        }
+        if self.yaw_deg.is_some_and(|y| !y.is_finite()) {
+            return Err(("yaw_deg", "must be a finite angle".into()));
         }
         if self.size_m.iter().any(|v| !(v.is_finite() && *v > 0.002)) {
             return Err((
@@ -84,6 +91,29 @@ impl ObstacleSpec {
         }
     }
 
+    /// Distance in the horizontal plane from `point` (x, y) to its footprint centred at
+    /// `centre` (x, y) and turned by `yaw`, m; zero inside. The footprint is the block's
+    /// rectangle, the circle round a nut's corners, a loose bolt's stadium (its length, as
+    /// wide as its head's corners).
+    pub fn footprint_distance(&self, centre: [f64; 2], yaw: f64, point: [f64; 2]) -> f64 {
+        // The point in the obstacle's frame.
+        let (dx, dy) = (point[0] - centre[0], point[1] - centre[1]);
+        let (s, c) = yaw.sin_cos();
+        let (x, y) = (c * dx + s * dy, -s * dx + c * dy);
+        match self.kind {
+            ObstacleKind::WoodenBlock => {
+                let ox = (x.abs() - 0.5 * self.size_m[0]).max(0.0);
+                let oy = (y.abs() - 0.5 * self.size_m[1]).max(0.0);
+                ox.hypot(oy)
+            }
+            ObstacleKind::Nut => (x.hypot(y) - NUT_AF / 3f64.sqrt()).max(0.0),
+            ObstacleKind::Bolt => {
+                let ox = (x.abs() - 0.5 * LOOSE_BOLT_SPAN).max(0.0);
+                (ox.hypot(y) - NUT_AF / 3f64.sqrt()).max(0.0)
+            }
+        }
+    }
+
     /// True when its footprint, centred at `centre` (x, y) and turned by `yaw`, comes within
     /// `radius` of `point` (x, y): it would stand on a bolt head there.
     pub fn footprint_reaches(
@@ -93,23 +123,7 @@ impl ObstacleSpec {
         point: [f64; 2],
         radius: f64,
     ) -> bool {
-        // The point in the obstacle's frame.
-        let (dx, dy) = (point[0] - centre[0], point[1] - centre[1]);
-        let (s, c) = yaw.sin_cos();
-        let (x, y) = (c * dx + s * dy, -s * dx + c * dy);
-        match self.kind {
-            ObstacleKind::WoodenBlock => {
-                let ox = (x.abs() - 0.5 * self.size_m[0]).max(0.0);
-                let oy = (y.abs() - 0.5 * self.size_m[1]).max(0.0);
-                ox.hypot(oy) < radius
-            }
-            ObstacleKind::Nut => x.hypot(y) < NUT_AF / 3f64.sqrt() + radius,
-            // Along its local x, as wide as its head.
-            ObstacleKind::Bolt => {
-                let ox = (x.abs() - 0.5 * LOOSE_BOLT_SPAN).max(0.0);
-                ox.hypot(y) < NUT_AF / 3f64.sqrt() + radius
-            }
-        }
+        self.footprint_distance(centre, yaw, point) < radius
     }
 }
 
@@ -225,6 +239,7 @@ mod tests {
             sigma_m: 0.0,
             offset_m: [0.0; 2],
             size_m: default_block(),
+            yaw_deg: None,
         }
     }
 

@@ -29,6 +29,8 @@ pub enum Stream {
     GlobalNoise = 5,
     /// Force/torque and spindle sensor noise.
     SensorNoise = 6,
+    /// The poses and scenes of a data set's samples.
+    Dataset = 7,
 }
 
 impl Rng {

@@ -513,7 +513,11 @@ impl Scenario {
                     target.seat.x + o.offset_m[0] + ro.normal(0.0, o.sigma_m),
                     target.seat.y + o.offset_m[1] + ro.normal(0.0, o.sigma_m),
                 ],
-                yaw: ro.range(0.0, std::f64::consts::TAU),
+                // Drawn even when fixed, so the other draws do not shift.
+                yaw: {
+                    let drawn = ro.range(0.0, std::f64::consts::TAU);
+                    o.yaw_deg.map_or(drawn, f64::to_radians)
+                },
             })
             .collect();
         EpisodeDraw {

@@ -91,6 +91,8 @@ pub struct World {
     pack_collider: ColliderHandle,
     tool_colliders: [ColliderHandle; 2],
     obstacles: Vec<(ObstacleKind, RigidBodyHandle)>,
+    /// Which obstacles were placed on a bolt head (they settle in the first steps).
+    obstacles_on_head: Vec<bool>,
     wrist: DepthCamera,
     global: DepthCamera,
     /// Wrist optical frame in the last link's frame.
@@ -264,6 +266,7 @@ impl World {
         // Obstacles, resting on the pack top (on a bolt head where they overlap one).
         let top = scenario.pack.top_z();
         let mut obstacle_bodies = Vec::with_capacity(draw.obstacles.len());
+        let mut obstacles_on_head = Vec::with_capacity(draw.obstacles.len());
         for (i, o) in draw.obstacles.iter().enumerate() {
             let ospec = &scenario.obstacles[o.spec];
             let on_head = draw.bolts.iter().any(|b| {
@@ -279,6 +282,7 @@ impl World {
                 &mut phys,
             );
             obstacle_bodies.push((ospec.kind, body));
+            obstacles_on_head.push(on_head);
         }
 
         // Cameras.
@@ -323,6 +327,7 @@ impl World {
             pack_collider,
             tool_colliders: [housing, socket],
             obstacles: obstacle_bodies,
+            obstacles_on_head,
             wrist: DepthCamera::new(CameraId::Wrist, wspec),
             global: DepthCamera::new(CameraId::Global, gspec),
             wrist_mount,
@@ -870,6 +875,12 @@ impl World {
     /// The socket tip pose in the world (evaluation and tests).
     pub fn socket_tip_pose(&self) -> DPose3 {
         self.arm.flange_pose(&self.phys) * self.tool.tip_in_flange()
+    }
+
+    /// For each obstacle, whether it was placed on a bolt head: such a one is not at rest
+    /// before the first steps (it tilts or slides off); all others are.
+    pub fn obstacles_placed_on_heads(&self) -> &[bool] {
+        &self.obstacles_on_head
     }
 
     /// Body handles of the obstacles.
