@@ -10,7 +10,7 @@
 
 use std::time::Instant;
 
-use glamx::{DPose3, DQuat, DVec3};
+use glamx::DVec3;
 use perception::geometry::{CameraMount, GeometryConfig, WristGeometry};
 use shared_types::{CameraId, DepthFrame};
 use sim::noise::NoiseSpec;
@@ -60,12 +60,8 @@ fn main() {
                 let r = 0.01 * rng.uniform().sqrt();
                 let a = rng.range(0.0, std::f64::consts::TAU);
                 let yaw = rng.range(-1.0, 1.0);
-                let start = w.socket_tip_pose();
-                let target = DPose3::from_parts(
-                    head + DVec3::new(r * a.cos(), r * a.sin(), hover),
-                    DQuat::from_rotation_z(yaw) * start.rotation,
-                );
-                w.place_tool_tip(target).unwrap();
+                w.place_tool_tip(w.hover_pose(hover, [r * a.cos(), r * a.sin()], yaw))
+                    .unwrap();
                 let t = Instant::now();
                 w.render(CameraId::Wrist, &mut frame);
                 render_ms.push(t.elapsed().as_secs_f64() * 1e3);

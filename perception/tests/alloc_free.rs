@@ -9,7 +9,6 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::path::Path;
 
-use glamx::{DPose3, DQuat, DVec3};
 use perception::geometry::{CameraMount, GeometryConfig, WristGeometry};
 use shared_types::{CameraId, DepthFrame, PredicateBelief};
 use sim::obstacles::ObstacleKind;
@@ -67,13 +66,8 @@ fn estimating_frames_allocates_nothing() {
         s.obstacles[0].offset_m = offset;
         let mut w = World::from_scenario(&s, 3).unwrap();
         for (hover, dx) in [(0.03, 0.0), (0.06, 0.008)] {
-            let head = w.bolts()[0].head_top();
-            let start = w.socket_tip_pose();
-            let target = DPose3::from_parts(
-                head + DVec3::new(dx, 0.0, hover),
-                DQuat::from_rotation_z(0.3) * start.rotation,
-            );
-            w.place_tool_tip(target).unwrap();
+            w.place_tool_tip(w.hover_pose(hover, [dx, 0.0], 0.3))
+                .unwrap();
             let mut f = Box::new(DepthFrame::empty(CameraId::Wrist, 1, 1).unwrap());
             w.render(CameraId::Wrist, &mut f);
             frames.push(f);

@@ -41,13 +41,7 @@ fn estimator() -> WristGeometry {
 /// Puts the socket tip `hover` above the target head and `offset` beside it (world x, y),
 /// pointing down as at the scenario's start, turned by `yaw` about the vertical.
 fn place(w: &mut World, hover: f64, offset: [f64; 2], yaw: f64) {
-    let head = w.bolts()[w.scenario().pack.target_bolt].head_top();
-    let start = w.socket_tip_pose();
-    let target = DPose3::from_parts(
-        head + DVec3::new(offset[0], offset[1], hover),
-        DQuat::from_rotation_z(yaw) * start.rotation,
-    );
-    w.place_tool_tip(target).unwrap();
+    w.place_tool_tip(w.hover_pose(hover, offset, yaw)).unwrap();
 }
 
 /// The true head-top centre in the tool frame.

@@ -382,7 +382,7 @@ pub fn make_sample(
 
     // The tool pose.
     let head = w.bolts()[base.pack.target_bolt].head_top();
-    let start = w.socket_tip_pose();
+    let start = w.hover_pose(0.0, [0.0; 2], 0.0);
     let q = (0..10)
         .find_map(|_| {
             let r = draw_offset(&mut rng, tolerance);

@@ -409,6 +409,25 @@ impl World {
         self.update_measurement();
     }
 
+    /// The socket tip pose `hover` above the target bolt's head top and `offset` (world x,
+    /// y) beside it, the tool oriented as at the scenario's initial joint positions (on the
+    /// shipped scenarios: pointing down) turned by `yaw` about the vertical. For
+    /// [`World::place_tool_tip`].
+    pub fn hover_pose(&self, hover: f64, offset: [f64; 2], yaw: f64) -> DPose3 {
+        let head = self
+            .bolts
+            .get(self.scenario.pack.target_bolt)
+            .map_or(DVec3::ZERO, Bolt::head_top);
+        let tip = self.arm.flange_in_link7() * self.tool.tip_in_flange();
+        let start = self
+            .kinematics
+            .frame_pose(&self.scenario.arm.initial_q, tip);
+        DPose3::from_parts(
+            head + DVec3::new(offset[0], offset[1], hover),
+            DQuat::from_rotation_z(yaw) * start.rotation,
+        )
+    }
+
     /// Puts the socket tip at `target` (world; z along the tool axis, away from the flange)
     /// by inverse kinematics from the present joint positions, and moves the arm there as
     /// [`World::set_joint_positions`] does. Returns the joint positions.

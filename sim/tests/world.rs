@@ -271,17 +271,6 @@ fn the_wrist_camera_sees_the_bolt_head_and_the_pack_top_around_it() {
     assert_head_and_surroundings_in_view(&mut w, 0.025);
 }
 
-/// The socket tip pose `hover` above the target bolt's head top and `offset` beside it (world
-/// x, y), tool pointing down as at the scenario's start, turned by `yaw` about the vertical.
-fn hover_pose(w: &World, hover: f64, offset: [f64; 2], yaw: f64) -> glamx::DPose3 {
-    let head = w.bolts()[w.scenario().pack.target_bolt].head_top();
-    let start = w.socket_tip_pose();
-    glamx::DPose3::from_parts(
-        head + DVec3::new(offset[0], offset[1], hover),
-        glamx::DQuat::from_rotation_z(yaw) * start.rotation,
-    )
-}
-
 #[test]
 fn the_tool_tip_can_be_placed_and_the_camera_sees_the_head_from_every_hover_pose() {
     let s = noiseless("accurate");
@@ -299,7 +288,7 @@ fn the_tool_tip_can_be_placed_and_the_camera_sees_the_head_from_every_hover_pose
         .enumerate()
         {
             let yaw = 0.4 * i as f64 - 0.8;
-            let target = hover_pose(&w, hover, offset, yaw);
+            let target = w.hover_pose(hover, offset, yaw);
             let q = w.place_tool_tip(target).unwrap();
             assert_eq!(w.measure(0).q, w.joint_positions());
             let got = w.socket_tip_pose();
