@@ -1,4 +1,4 @@
-//! The estimator allocates nothing per frame once it is built.
+//! The belief of a frame, geometry included, allocates nothing once the estimator is built.
 //!
 //! A counting global allocator wraps the system one; it counts only on the thread that armed
 //! it, so the test harness's own threads cannot disturb the count. This file holds a single
@@ -9,8 +9,9 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::path::Path;
 
+use perception::frame_loop::belief_for_frame;
 use perception::geometry::{CameraMount, GeometryConfig, WristGeometry};
-use shared_types::{CameraId, DepthFrame, PredicateBelief};
+use shared_types::{CameraId, DepthFrame, belief_flags};
 use sim::obstacles::ObstacleKind;
 use sim::{Scenario, World};
 
@@ -53,7 +54,7 @@ unsafe impl GlobalAlloc for CountingAllocator {
 static GLOBAL: CountingAllocator = CountingAllocator;
 
 #[test]
-fn estimating_frames_allocates_nothing() {
+fn the_belief_of_a_frame_allocates_nothing() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     let mut frames = Vec::new();
     for (kind, offset) in [
@@ -80,14 +81,13 @@ fn estimating_frames_allocates_nothing() {
     )
     .unwrap();
     let mut est = WristGeometry::new(mount, GeometryConfig::default());
-    let mut belief = PredicateBelief::uninformed(0);
     ARMED.with(|a| a.set(true));
     let mut heads = 0;
     for _ in 0..3 {
         for f in &frames {
-            let scene = est.estimate(f).unwrap();
-            heads += usize::from(scene.head.is_some());
-            scene.write_into(&mut belief);
+            // What the process does with every frame.
+            let out = belief_for_frame(f, &mut est);
+            heads += usize::from(out.belief.flags & belief_flags::NO_BOLT == 0);
         }
     }
     ARMED.with(|a| a.set(false));

@@ -339,9 +339,6 @@ pub fn make_sample(
         .iter()
         .find(|o| o.kind == ObstacleKind::WoodenBlock)
         .map_or_else(default_block, |o| o.size_m);
-    let draw = base.draw(episode);
-    let target = draw.bolts[base.pack.target_bolt];
-    let bolt = [target.seat.x, target.seat.y];
     let kinds = [
         ObstacleKind::WoodenBlock,
         ObstacleKind::Nut,
@@ -381,8 +378,9 @@ pub fn make_sample(
     let mut w = World::with_arm(&scenario, model, episode).map_err(Box::new)?;
 
     // The tool pose.
-    let head = w.bolts()[base.pack.target_bolt].head_top();
     let start = w.hover_pose(0.0, [0.0; 2], 0.0);
+    let head = start.translation;
+    let bolt = [head.x, head.y];
     let q = (0..10)
         .find_map(|_| {
             let r = draw_offset(&mut rng, tolerance);
