@@ -2,8 +2,11 @@
 //! tool can push away.
 //!
 //! Placement is the scenario's (N(0, sigma^2) around the target bolt, random yaw); an
-//! obstacle that would overlap the target bolt's head starts on top of it instead, so no
-//! episode begins with interpenetration (which rapier resolves with a violent kick).
+//! obstacle whose footprint would overlap a bolt head starts on top of it instead, so no
+//! episode begins with interpenetration (which rapier resolves with a violent kick). Every
+//! kind starts in a pose it rests in on the pack (a loose bolt on a flat of its head and the
+//! end of its shank), so a frame rendered before any step shows it where physics leaves it;
+//! only one lying on a head settles (tilts off it) in the first steps.
 
 use glamx::{DQuat, DVec3};
 use rapier3d::prelude::*;
@@ -36,9 +39,13 @@ pub struct ObstacleSpec {
     /// For a wooden block: its size, m (default 40 x 25 x 20 mm).
     #[serde(default = "default_block")]
     pub size_m: [f64; 3],
+    /// Its rotation about the vertical, deg (default: drawn uniformly from the seed).
+    #[serde(default)]
+    pub yaw_deg: Option<f64>,
 }
 
-fn default_block() -> [f64; 3] {
+/// The default wooden block's size, m.
+pub fn default_block() -> [f64; 3] {
     [0.04, 0.025, 0.02]
 }
 
@@ -47,6 +54,9 @@ impl ObstacleSpec {
     pub fn validate(&self) -> Result<(), (&'static str, String)> {
         if !(self.sigma_m.is_finite() && self.sigma_m >= 0.0) {
             return Err(("sigma_m", format!("must be >= 0, got {}", self.sigma_m)));
+        }
+        if self.yaw_deg.is_some_and(|y| !y.is_finite()) {
+            return Err(("yaw_deg", "must be a finite angle".into()));
         }
         if self.size_m.iter().any(|v| !(v.is_finite() && *v > 0.002)) {
             return Err((
@@ -57,12 +67,18 @@ impl ObstacleSpec {
         Ok(())
     }
 
-    /// Half height when lying in its rest pose, m.
+    /// Height of its body origin above the surface it rests on, m.
     pub fn half_height(&self) -> f64 {
         match self.kind {
             ObstacleKind::WoodenBlock => 0.5 * self.size_m[2],
             ObstacleKind::Nut => 0.5 * NUT_HEIGHT,
-            ObstacleKind::Bolt => NUT_AF / 3f64.sqrt(),
+            ObstacleKind::Bolt => {
+                // The lower of the two contacts: the head flat's edge towards the shank
+                // (0.5 * LOOSE_BOLT_SPAN - LOOSE_BOLT_HEAD from the origin along x) and the
+                // shank's end, at the same height by the choice of the tilt.
+                let (s, c) = loose_bolt_tilt().sin_cos();
+                0.5 * NUT_AF * c - (0.5 * LOOSE_BOLT_SPAN - LOOSE_BOLT_HEAD) * s
+            }
         }
     }
 
@@ -71,17 +87,61 @@ impl ObstacleSpec {
         match self.kind {
             ObstacleKind::WoodenBlock => 0.5 * self.size_m[0].hypot(self.size_m[1]),
             ObstacleKind::Nut => NUT_AF / 3f64.sqrt(),
-            ObstacleKind::Bolt => 0.5 * (LOOSE_BOLT_LENGTH + LOOSE_BOLT_HEAD),
+            ObstacleKind::Bolt => 0.5 * LOOSE_BOLT_SPAN,
         }
     }
+
+    /// Distance in the horizontal plane from `point` (x, y) to its footprint centred at
+    /// `centre` (x, y) and turned by `yaw`, m; zero inside. The footprint is the block's
+    /// rectangle, the circle round a nut's corners, a loose bolt's stadium (its length, as
+    /// wide as its head's corners).
+    pub fn footprint_distance(&self, centre: [f64; 2], yaw: f64, point: [f64; 2]) -> f64 {
+        // The point in the obstacle's frame.
+        let (dx, dy) = (point[0] - centre[0], point[1] - centre[1]);
+        let (s, c) = yaw.sin_cos();
+        let (x, y) = (c * dx + s * dy, -s * dx + c * dy);
+        match self.kind {
+            ObstacleKind::WoodenBlock => {
+                let ox = (x.abs() - 0.5 * self.size_m[0]).max(0.0);
+                let oy = (y.abs() - 0.5 * self.size_m[1]).max(0.0);
+                ox.hypot(oy)
+            }
+            ObstacleKind::Nut => (x.hypot(y) - NUT_AF / 3f64.sqrt()).max(0.0),
+            ObstacleKind::Bolt => {
+                let ox = (x.abs() - 0.5 * LOOSE_BOLT_SPAN).max(0.0);
+                (ox.hypot(y) - NUT_AF / 3f64.sqrt()).max(0.0)
+            }
+        }
+    }
+
+    /// True when its footprint, centred at `centre` (x, y) and turned by `yaw`, comes within
+    /// `radius` of `point` (x, y): it would stand on a bolt head there.
+    pub fn footprint_reaches(
+        &self,
+        centre: [f64; 2],
+        yaw: f64,
+        point: [f64; 2],
+        radius: f64,
+    ) -> bool {
+        self.footprint_distance(centre, yaw, point) < radius
+    }
+}
+
+/// Tilt of a loose bolt about its body y axis at rest, rad: on the flat of its head (the
+/// edge towards the shank) and the end of its shank.
+fn loose_bolt_tilt() -> f64 {
+    (0.5 * NUT_AF - LOOSE_BOLT_RADIUS).atan2(LOOSE_BOLT_LENGTH)
 }
 
 /// M8 nut: 13 mm across flats, 6.5 mm high.
 const NUT_AF: f64 = 0.013;
 const NUT_HEIGHT: f64 = 0.0065;
-/// M8 x 30 bolt: shank length and head height.
+/// M8 x 30 bolt: shank length and radius, head height, and its whole length (head and
+/// shank), centred on the body origin.
 const LOOSE_BOLT_LENGTH: f64 = 0.03;
+const LOOSE_BOLT_RADIUS: f64 = 0.004;
 const LOOSE_BOLT_HEAD: f64 = 0.0053;
+const LOOSE_BOLT_SPAN: f64 = LOOSE_BOLT_LENGTH + LOOSE_BOLT_HEAD;
 const STEEL: f32 = 7850.0;
 const WOOD: f32 = 600.0;
 
@@ -133,18 +193,31 @@ pub fn build(
             }
         }
         ObstacleKind::Bolt => {
-            // Lying along its local x: shank cylinder and hex head.
-            let shank = ColliderBuilder::cylinder(0.5 * LOOSE_BOLT_LENGTH as f32, 0.004)
-                .rotation(Vec3::new(0.0, 0.0, std::f32::consts::FRAC_PI_2))
-                .translation(Vec3::new(0.5 * LOOSE_BOLT_HEAD as f32, 0.0, 0.0))
-                .density(STEEL);
+            // Lying along its local x, head at -x, tilted about y so that a flat of the head
+            // and the end of the shank rest on the surface below.
+            let tilt = DQuat::from_rotation_y(loose_bolt_tilt());
+            let at = |x: f64, q: DQuat| {
+                Pose::from_parts(
+                    (tilt * DVec3::new(x, 0.0, 0.0)).as_vec3(),
+                    (tilt * q).as_quat(),
+                )
+            };
+            let shank =
+                ColliderBuilder::cylinder(0.5 * LOOSE_BOLT_LENGTH as f32, LOOSE_BOLT_RADIUS as f32)
+                    .position(at(
+                        0.5 * LOOSE_BOLT_HEAD,
+                        DQuat::from_rotation_z(std::f64::consts::FRAC_PI_2),
+                    ))
+                    .density(STEEL);
             shapes.push(shank);
             if let Some(head) =
                 ColliderBuilder::convex_hull(&hex_prism_points(NUT_AF, LOOSE_BOLT_HEAD))
             {
+                // The prism's axis along x, a flat (not a corner) facing down.
+                let q = DQuat::from_rotation_y(std::f64::consts::FRAC_PI_2)
+                    * DQuat::from_rotation_z(std::f64::consts::FRAC_PI_6);
                 shapes.push(
-                    head.rotation(Vec3::new(0.0, std::f32::consts::FRAC_PI_2, 0.0))
-                        .translation(Vec3::new(-(0.5 * LOOSE_BOLT_LENGTH) as f32, 0.0, 0.0))
+                    head.position(at(-0.5 * LOOSE_BOLT_LENGTH, q))
                         .density(STEEL),
                 );
             }
@@ -154,4 +227,63 @@ pub fn build(
         world.insert_collider(tag(s), Some(body));
     }
     body
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn spec(kind: ObstacleKind) -> ObstacleSpec {
+        ObstacleSpec {
+            kind,
+            sigma_m: 0.0,
+            offset_m: [0.0; 2],
+            size_m: default_block(),
+            yaw_deg: None,
+        }
+    }
+
+    #[test]
+    fn a_footprint_reaches_a_head_only_where_it_overlaps_it() {
+        // A 40 x 25 mm block: its bounding circle (23.6 mm) reaches a head 25 mm away along
+        // its short side, its footprint does not.
+        let block = spec(ObstacleKind::WoodenBlock);
+        let r = 0.0075;
+        assert!(!block.footprint_reaches([0.0, 0.0], 0.0, [0.0, 0.021], r));
+        assert!(block.footprint_reaches([0.0, 0.0], 0.0, [0.0, 0.019], r));
+        assert!(block.footprint_reaches([0.0, 0.0], 0.0, [0.026, 0.0], r));
+        // Turned by 90 degrees its long side faces y.
+        let quarter = std::f64::consts::FRAC_PI_2;
+        assert!(block.footprint_reaches([0.0, 0.0], quarter, [0.0, 0.026], r));
+        let bolt = spec(ObstacleKind::Bolt);
+        assert!(bolt.footprint_reaches([0.0, 0.0], 0.0, [0.03, 0.0], r));
+        assert!(!bolt.footprint_reaches([0.0, 0.0], 0.0, [0.0, 0.016], r));
+        let nut = spec(ObstacleKind::Nut);
+        assert!(nut.footprint_reaches([0.0, 0.0], 1.0, [0.0, 0.0145], r));
+        assert!(!nut.footprint_reaches([0.0, 0.0], 1.0, [0.0, 0.0155], r));
+    }
+
+    #[test]
+    fn a_loose_bolt_rests_on_its_head_flat_and_its_shank_end() {
+        let s = spec(ObstacleKind::Bolt);
+        let mut world = PhysicsWorld::new();
+        let body = build(
+            &s,
+            0,
+            DVec3::new(0.0, 0.0, s.half_height()),
+            DQuat::IDENTITY,
+            &mut world,
+        );
+        // The lowest point of each collider is at the surface (z = 0).
+        let mut lows = Vec::new();
+        for (_, c) in world.colliders.iter() {
+            let pose = world.bodies[body].position()
+                * c.position_wrt_parent().copied().unwrap_or_default();
+            lows.push(c.shape().compute_aabb(&pose).mins.z);
+        }
+        assert_eq!(lows.len(), 2);
+        for z in lows {
+            assert!(z.abs() < 1e-6, "{z}");
+        }
+    }
 }

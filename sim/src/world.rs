@@ -92,6 +92,8 @@ pub struct World {
     pack_collider: ColliderHandle,
     tool_colliders: [ColliderHandle; 2],
     obstacles: Vec<(ObstacleKind, RigidBodyHandle)>,
+    /// Which obstacles were placed on a bolt head (they settle in the first steps).
+    obstacles_on_head: Vec<bool>,
     wrist: DepthCamera,
     global: DepthCamera,
     /// Wrist optical frame in the last link's frame.
@@ -275,11 +277,11 @@ impl World {
         // Obstacles, resting on the pack top (on a bolt head where they overlap one).
         let top = scenario.pack.top_z();
         let mut obstacle_bodies = Vec::with_capacity(draw.obstacles.len());
+        let mut obstacles_on_head = Vec::with_capacity(draw.obstacles.len());
         for (i, o) in draw.obstacles.iter().enumerate() {
             let ospec = &scenario.obstacles[o.spec];
             let on_head = draw.bolts.iter().any(|b| {
-                (b.seat.x - o.xy[0]).hypot(b.seat.y - o.xy[1])
-                    < ospec.footprint_radius() + spec.corner_radius()
+                ospec.footprint_reaches(o.xy, o.yaw, [b.seat.x, b.seat.y], spec.corner_radius())
             });
             let z =
                 top + ospec.half_height() + if on_head { spec.head_height_m } else { 0.0 } + 1e-4;
@@ -291,6 +293,7 @@ impl World {
                 &mut phys,
             );
             obstacle_bodies.push((ospec.kind, body));
+            obstacles_on_head.push(on_head);
         }
 
         // Cameras.
@@ -340,6 +343,7 @@ impl World {
             pack_collider,
             tool_colliders: [housing, socket],
             obstacles: obstacle_bodies,
+            obstacles_on_head,
             wrist: DepthCamera::new(CameraId::Wrist, wspec),
             global,
             wrist_mount,
@@ -439,6 +443,25 @@ impl World {
         self.arm.set_joint_positions(&mut self.phys, q);
         self.tool_com_velocity = DVec3::ZERO;
         self.update_measurement();
+    }
+
+    /// The socket tip pose `hover` above the target bolt's head top and `offset` (world x,
+    /// y) beside it, the tool oriented as at the scenario's initial joint positions (on the
+    /// shipped scenarios: pointing down) turned by `yaw` about the vertical. For
+    /// [`World::place_tool_tip`].
+    pub fn hover_pose(&self, hover: f64, offset: [f64; 2], yaw: f64) -> DPose3 {
+        let head = self
+            .bolts
+            .get(self.scenario.pack.target_bolt)
+            .map_or(DVec3::ZERO, Bolt::head_top);
+        let tip = self.arm.flange_in_link7() * self.tool.tip_in_flange();
+        let start = self
+            .kinematics
+            .frame_pose(&self.scenario.arm.initial_q, tip);
+        DPose3::from_parts(
+            head + DVec3::new(offset[0], offset[1], hover),
+            DQuat::from_rotation_z(yaw) * start.rotation,
+        )
     }
 
     /// Puts the socket tip at `target` (world; z along the tool axis, away from the flange)
@@ -918,6 +941,12 @@ impl World {
     /// The socket tip pose in the world (evaluation and tests).
     pub fn socket_tip_pose(&self) -> DPose3 {
         self.arm.flange_pose(&self.phys) * self.tool.tip_in_flange()
+    }
+
+    /// For each obstacle, whether it was placed on a bolt head: such a one is not at rest
+    /// before the first steps (it tilts or slides off); all others are.
+    pub fn obstacles_placed_on_heads(&self) -> &[bool] {
+        &self.obstacles_on_head
     }
 
     /// Body handles of the obstacles.

@@ -15,6 +15,13 @@ fn scenario(name: &str) -> Scenario {
     Scenario::from_file(&path).unwrap_or_else(|e| panic!("{e}"))
 }
 
+/// A shipped scenario with its sensor noise off, for tests of exact geometry.
+fn noiseless(name: &str) -> Scenario {
+    let mut s = scenario(name);
+    s.noise = sim::noise::NoiseSpec::default();
+    s
+}
+
 /// PD to `target` plus gravity compensation: the controller stub of these tests.
 fn hold(world: &World, target: &[f64; NUM_JOINTS], tick: u64) -> JointCommand {
     let s = world.measure(tick);
@@ -117,7 +124,7 @@ fn record(name: &str, seed: u64, ticks: u64) -> (Vec<Vec<u64>>, Vec<u32>) {
         states.push(bits(&w.measure(t)));
         if t % 33 == 0 {
             w.render(CameraId::Wrist, &mut frame);
-            pixels.extend(frame.depth[..64 * 64].iter().map(|d| d.to_bits()));
+            pixels.extend(frame.pixels().unwrap().iter().map(|d| d.to_bits()));
             w.render(CameraId::Global, &mut frame);
             pixels.extend(
                 frame.depth[..128 * 128]
@@ -161,7 +168,7 @@ fn plane_pixel(cam: DVec3, fx: f64, cx: f64, u: usize, v: usize, z: f64) -> (f64
 
 #[test]
 fn a_rendered_depth_image_of_a_known_scene_has_exact_depths() {
-    let s = scenario("accurate");
+    let s = noiseless("accurate");
     let mut w = World::from_scenario(&s, 1).unwrap();
     let mut frame = DepthFrame::empty(CameraId::Global, 1, 1).unwrap();
     w.render(CameraId::Global, &mut frame);
@@ -199,7 +206,7 @@ fn a_rendered_depth_image_of_a_known_scene_has_exact_depths() {
     w.render(CameraId::Wrist, &mut frame);
     let px = frame.pixels().unwrap();
     let valid = px.iter().filter(|d| **d > 0.0).count();
-    assert!(valid > 64 * 64 / 2, "{valid}");
+    assert!(valid > px.len() / 2, "{valid}");
 }
 
 /// The world point a pixel of `frame` sees (None without a return).
@@ -258,26 +265,15 @@ fn assert_head_and_surroundings_in_view(w: &mut World, radius: f64) -> usize {
 fn the_wrist_camera_sees_the_bolt_head_and_the_pack_top_around_it() {
     // xmate7's camera beside the socket, pitched towards the tool axis, with the socket tip
     // 30 mm above the head (the scenario's start).
-    let s = scenario("accurate");
+    let s = noiseless("accurate");
     assert_eq!(s.cameras.wrist.mount_frame.as_deref(), Some("wrist_camera"));
     let mut w = World::from_scenario(&s, 1).unwrap();
     assert_head_and_surroundings_in_view(&mut w, 0.025);
 }
 
-/// The socket tip pose `hover` above the target bolt's head top and `offset` beside it (world
-/// x, y), tool pointing down as at the scenario's start, turned by `yaw` about the vertical.
-fn hover_pose(w: &World, hover: f64, offset: [f64; 2], yaw: f64) -> glamx::DPose3 {
-    let head = w.bolts()[w.scenario().pack.target_bolt].head_top();
-    let start = w.socket_tip_pose();
-    glamx::DPose3::from_parts(
-        head + DVec3::new(offset[0], offset[1], hover),
-        glamx::DQuat::from_rotation_z(yaw) * start.rotation,
-    )
-}
-
 #[test]
 fn the_tool_tip_can_be_placed_and_the_camera_sees_the_head_from_every_hover_pose() {
-    let s = scenario("accurate");
+    let s = noiseless("accurate");
     let mut w = World::from_scenario(&s, 1).unwrap();
     let tick = w.tick();
     for hover in [0.03, 0.055, 0.08] {
@@ -292,7 +288,7 @@ fn the_tool_tip_can_be_placed_and_the_camera_sees_the_head_from_every_hover_pose
         .enumerate()
         {
             let yaw = 0.4 * i as f64 - 0.8;
-            let target = hover_pose(&w, hover, offset, yaw);
+            let target = w.hover_pose(hover, offset, yaw);
             let q = w.place_tool_tip(target).unwrap();
             assert_eq!(w.measure(0).q, w.joint_positions());
             let got = w.socket_tip_pose();
@@ -354,6 +350,31 @@ fn a_pushed_block_moves() {
 }
 
 #[test]
+fn obstacles_beside_the_head_start_where_physics_leaves_them() {
+    use sim::obstacles::ObstacleKind;
+    for (kind, offset, yaw_seed) in [
+        (ObstacleKind::WoodenBlock, [0.0, -0.025], 1),
+        (ObstacleKind::Nut, [0.02, 0.0], 2),
+        (ObstacleKind::Bolt, [-0.005, 0.022], 3),
+    ] {
+        let mut s = scenario("obstacle");
+        s.obstacles[0].kind = kind;
+        s.obstacles[0].sigma_m = 0.0;
+        s.obstacles[0].offset_m = offset;
+        let mut w = World::from_scenario(&s, yaw_seed).unwrap();
+        let body = w.obstacle_bodies().next().unwrap();
+        let start = *w.physics().bodies[body].position();
+        let q0 = s.arm.initial_q;
+        run(&mut w, 300, |w, t| hold(w, &q0, t));
+        let end = *w.physics().bodies[body].position();
+        let moved = (end.translation - start.translation).length();
+        let turned = (end.rotation * start.rotation.inverse()).xyz().length() * 2.0;
+        assert!(moved < 3e-4, "{kind:?} moved {moved} m");
+        assert!(turned < 0.01, "{kind:?} turned {turned} rad");
+    }
+}
+
+#[test]
 fn another_seven_dof_urdf_runs_without_code_changes() {
     let s = scenario("accurate");
     let path: PathBuf = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/arm7.urdf");
@@ -392,7 +413,7 @@ fn the_flange_sensor_feels_the_tool_weight_at_rest() {
 fn a_malformed_scenario_names_the_file_and_field() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/accurate.toml");
     let text = std::fs::read_to_string(&path).unwrap();
-    let broken = text.replacen("width = 64", "width = 640", 1);
+    let broken = text.replacen("width = 96", "width = 640", 1);
     let err = Scenario::from_str_at(&broken, Path::new("x/bad.toml")).unwrap_err();
     let line = broken.lines().position(|l| l == "width = 640").unwrap() + 1;
     assert_eq!(
