@@ -10,6 +10,7 @@ use services::{EpisodeFollower, LatencyHistogram, topics};
 use shared_types::{DepthFrame, PredicateBelief};
 
 use crate::depth_stats::{MIN_VALID_FRACTION, belief_without_model};
+use crate::geometric_predicates::PredicateGeometry;
 use crate::geometry::{FrameError, WristGeometry};
 
 const WAIT_SLICE: Duration = Duration::from_millis(50);
@@ -24,15 +25,17 @@ pub struct FrameBelief {
     pub refused: Option<FrameError>,
 }
 
-/// The belief about one wrist frame: the neural predicates' uninformed prior (`NO_MODEL`:
-/// no model is loaded yet) with the frame's valid-pixel fraction, and the bolt offset, its
-/// uncertainty and the obstacles from `geometry` (`NO_BOLT` cleared when the head is found).
+/// The belief about one wrist frame: the bolt offset, its uncertainty and the obstacles from
+/// `geometry` (`NO_BOLT` cleared when the head is found), the frame's valid-pixel fraction,
+/// and, no classifier being loaded yet (`NO_MODEL`), the predicates' geometric probabilities
+/// (`GEOMETRIC_PREDICATES`; the uninformed prior when the frame cannot be read).
 /// Allocates nothing.
 pub fn belief_for_frame(frame: &DepthFrame, geometry: &mut WristGeometry) -> FrameBelief {
     let mut belief = belief_without_model(frame);
     match geometry.estimate(frame) {
         Ok(scene) => {
             scene.write_into(&mut belief);
+            crate::geometric_predicates::apply(&mut belief, &PredicateGeometry::default());
             FrameBelief {
                 belief,
                 refused: None,

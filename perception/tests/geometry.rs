@@ -324,13 +324,13 @@ fn a_found_head_goes_into_the_belief_of_the_frame() {
     let belief = out.belief;
     assert_eq!(belief.header.tick, 4242);
     assert!(belief.valid_fraction > 0.95, "{}", belief.valid_fraction);
-    // The neural predicates are not there yet: the prior, flagged.
-    assert_eq!(
-        (belief.target_aim, belief.target_clear),
-        ([0.5, 0.5], [0.5, 0.5])
-    );
+    // No classifier yet: the predicates come from the geometry, flagged. The tool is 4 mm
+    // off the head (not aimed) and nothing is near it (clear).
+    assert!(belief.target_aim[0] < 0.01, "{:?}", belief.target_aim);
+    assert!(belief.target_clear[0] > 0.99, "{:?}", belief.target_clear);
     assert_eq!(belief.flags & belief_flags::NO_BOLT, 0);
     assert_ne!(belief.flags & belief_flags::NO_MODEL, 0);
+    assert_ne!(belief.flags & belief_flags::GEOMETRIC_PREDICATES, 0);
     let truth = true_offset(&w);
     assert!((v(belief.bolt_offset) - truth).length() < 0.3e-3);
     assert!(belief.bolt_offset_std.iter().all(|s| *s > 0.0 && *s < 1e-3));

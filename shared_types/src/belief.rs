@@ -11,7 +11,7 @@ pub const MAX_OBSTACLES: usize = 8;
 /// Bits of [`PredicateBelief::flags`].
 pub mod belief_flags {
     /// No neural predicate model is loaded; `target_aim`/`target_clear` are the uninformative
-    /// prior `[0.5, 0.5]`.
+    /// prior `[0.5, 0.5]`, or geometric estimates when `GEOMETRIC_PREDICATES` is set.
     pub const NO_MODEL: u32 = 1 << 0;
     /// The wrist frame had too few valid pixels to judge; probabilities are low-confidence.
     pub const LOW_CONFIDENCE: u32 = 1 << 1;
@@ -19,6 +19,9 @@ pub mod belief_flags {
     pub const NO_BOLT: u32 = 1 << 2;
     /// The obstacle list was truncated to [`super::MAX_OBSTACLES`].
     pub const OBSTACLES_TRUNCATED: u32 = 1 << 3;
+    /// `target_aim` and `target_clear` are probabilities from the image's geometry (bolt
+    /// offset and obstacles with their uncertainties), not from a trained classifier.
+    pub const GEOMETRIC_PREDICATES: u32 = 1 << 4;
 }
 
 /// One obstacle seen near the target, in the tool frame.

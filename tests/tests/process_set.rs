@@ -7,7 +7,7 @@ use system_tests::*;
 const WATCHDOG: Duration = Duration::from_secs(60);
 
 #[test]
-fn the_set_runs_ten_seconds_of_sim_time_in_lock_step_and_stops_cleanly() {
+fn the_set_runs_the_obstacle_episode_to_its_end_in_lock_step_and_stops_cleanly() {
     let dir = scratch("complete");
     let instance = unique_instance("complete");
     let reports = dir.join("reports");
@@ -42,16 +42,25 @@ fn the_set_runs_ten_seconds_of_sim_time_in_lock_step_and_stops_cleanly() {
     assert_eq!(distinct.len(), 4, "four processes, four PIDs");
     assert!(wait_all_gone(&distinct, Duration::from_secs(2)).is_empty());
 
-    // 10 s of sim time at 1 kHz, a frame every 33 ticks: 304 frames, each answered.
+    // The obstacle episode, run until the planner has finished it: the bolt is out after
+    // five primitives. At 1 kHz with a frame every 33 ticks, every frame answered.
     let sim = report(&reports, "sim");
-    assert_eq!(counter(&sim, "ticks"), 10_000);
-    assert_eq!(counter(&sim, "frames"), 304);
-    assert_eq!(counter(&sim, "beliefs_awaited"), 304);
+    let ticks = counter(&sim, "ticks");
+    let frames = ticks.div_ceil(33);
+    assert!(ticks > 1000 && ticks < 40_000, "{ticks} ticks");
+    assert_eq!(
+        counter(&sim, "planner_done"),
+        1,
+        "the planner finished the episode"
+    );
+    assert_eq!(counter(&sim, "bolts_out"), 1);
+    assert_eq!(counter(&sim, "frames"), frames);
+    assert_eq!(counter(&sim, "beliefs_awaited"), frames);
     let ctl = report(&reports, "rt_controller");
-    assert_eq!(counter(&ctl, "ticks"), 10_000, "one command per tick");
+    assert_eq!(counter(&ctl, "ticks"), ticks, "one command per tick");
     assert_eq!(counter(&ctl, "out_of_order_states"), 0);
     let per = report(&reports, "perception");
-    assert_eq!(counter(&per, "beliefs"), 304, "one belief per frame");
+    assert_eq!(counter(&per, "beliefs"), frames, "one belief per frame");
     assert_eq!(
         counter(&per, "refused_frames"),
         0,
@@ -59,7 +68,7 @@ fn the_set_runs_ten_seconds_of_sim_time_in_lock_step_and_stops_cleanly() {
     );
     assert_eq!(
         counter(&per, "global_frames") + counter(&per, "global_frames_missed"),
-        304
+        frames
     );
     // The planner is not part of the per-frame barrier: on a loaded machine it may be
     // descheduled long enough for its buffer to overwrite, and then it knows exactly how many
@@ -67,9 +76,11 @@ fn the_set_runs_ten_seconds_of_sim_time_in_lock_step_and_stops_cleanly() {
     let pla = report(&reports, "planner");
     assert_eq!(
         counter(&pla, "beliefs") + counter(&pla, "beliefs_missed"),
-        304
+        frames
     );
     assert_eq!(counter(&pla, "beliefs_out_of_order"), 0);
+    assert_eq!(counter(&pla, "done"), 1);
+    assert_eq!(counter(&pla, "steps"), 5, "{pla}");
 
     for hop in [
         "state->controller",
@@ -99,13 +110,13 @@ fn the_set_runs_ten_seconds_of_sim_time_in_lock_step_and_stops_cleanly() {
     let (plain, camera) = (hop("tick round trip"), hop("camera tick round trip"));
     assert_eq!(
         plain["count"].as_u64().unwrap() + camera["count"].as_u64().unwrap(),
-        10_000
+        ticks
     );
-    assert_eq!(camera["count"], 304);
+    assert_eq!(camera["count"], frames);
     for key in ["p50_us", "p99_us", "p999_us", "max_us"] {
         assert!(plain[key].as_f64().unwrap() > 0.0, "{key}");
     }
-    // The controller held the arm: it never touched the pack.
+    // The arm itself never touched the pack (only the tool works on it).
     assert_eq!(counter(&sim, "arm_pack_contacts"), 0);
     assert!(
         leftovers(&instance).is_empty(),
