@@ -248,3 +248,41 @@ fn push_gives_up_on_an_obstacle_that_does_not_move() {
     assert_eq!(outcome, PrimitiveOutcome::ObstacleNotCleared);
     assert_eq!(ep.bolt_touched_ticks, 0, "the sweeps touched the bolt");
 }
+
+#[test]
+fn between_goals_the_hold_keeps_the_tool_within_a_millimetre_for_ten_seconds() {
+    let mut ep = SimEpisode::new("accurate", 1);
+    ep.idle(1);
+    let start = ep.world.socket_tip_pose().translation;
+    let mut worst = 0.0f64;
+    for _ in 0..10 {
+        ep.idle(1000);
+        worst = worst.max((ep.world.socket_tip_pose().translation - start).length());
+    }
+    assert!(worst < 1e-3, "tool drifted {:.2} mm", worst * 1e3);
+    assert_eq!(ep.controller.safety().fault(), None);
+}
+
+#[test]
+fn a_seized_bolt_is_reported_seized_not_turned_forever() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let mut scenario =
+        sim::Scenario::from_file(&root.join("sim/scenarios/accurate.toml")).expect("scenario");
+    scenario.bolts.seized = vec![0];
+    let mut ep = SimEpisode::from_scenario(&scenario, 1);
+    let target = ep.coarse();
+    assert_eq!(approach(&mut ep, target), PrimitiveOutcome::Succeeded);
+    assert_eq!(insert(&mut ep, target), PrimitiveOutcome::Succeeded);
+    let (outcome, r) = ep.primitive(
+        PrimitiveKind::Disassemble,
+        target,
+        DisassembleParams::default().encode(),
+    );
+    assert_eq!(outcome, PrimitiveOutcome::Seized);
+    assert!(
+        r.max_spindle_torque > 25.0,
+        "stalled at {:.1} Nm",
+        r.max_spindle_torque
+    );
+    assert_eq!(ep.world.bolts()[0].phase, BoltPhase::Seated);
+}

@@ -30,8 +30,9 @@ use crate::trajectory::MotionLimits;
 
 /// Spindle angle turned that means the bolt has broken loose, rad.
 const BROKEN_LOOSE_RAD: f64 = 0.3;
-/// Ticks stalled at the tool's maximum that mean a seized bolt.
-const SEIZED_TICKS: u32 = 1000;
+/// Ticks stalled at the tool's maximum that mean a seized bolt (a stall this long at full
+/// torque does not end in break-loose; holding it longer only loads the wrist).
+const SEIZED_TICKS: u32 = 250;
 /// Ticks at free-spindle torque that mean nothing is on the socket any more.
 const FREE_TICKS: u32 = 40;
 /// How close to the thread length the turned-out rise must be for a drop in torque to mean
