@@ -1,0 +1,198 @@
+//! The executive without the bus: the beliefs choose the primitives, results move the state
+//! on, failures lead to replanning, and retries are bounded.
+
+mod common;
+
+use common::domains;
+use planner::executive::{Decision, Executive, MAX_FAILURES_PER_PRIMITIVE};
+use planner::parse_domain_file;
+use shared_types::{
+    Header, PlanState, Pose, PredicateBelief, PrimitiveGoal, PrimitiveKind, PrimitiveOutcome,
+    PrimitiveResult, TASK_MAX_BOLTS, TaskSpec,
+};
+
+fn task() -> TaskSpec {
+    let mut bolts = [Pose::IDENTITY; TASK_MAX_BOLTS];
+    bolts[0].position = [0.5, 0.0, 0.1];
+    TaskSpec {
+        header: Header::default(),
+        bolts,
+        pitch_m: 1.25e-3,
+        thread_length_m: 0.01,
+        bolt_count: 1,
+        target_bolt: 0,
+    }
+}
+
+fn executive() -> Executive {
+    let domain = parse_domain_file(&domains().join("bolt.pddl").to_string_lossy()).unwrap();
+    Executive::new(domain, task())
+}
+
+fn belief(tick: u64, p_aim: f32, p_clear: f32) -> PredicateBelief {
+    let mut b = PredicateBelief::uninformed(tick);
+    b.target_aim = [p_aim, 1.0 - p_aim];
+    b.target_clear = [p_clear, 1.0 - p_clear];
+    b
+}
+
+fn goal(d: Decision) -> PrimitiveGoal {
+    match d {
+        Decision::Dispatch(g) => g,
+        other => panic!("expected a goal, got {other:?}"),
+    }
+}
+
+fn result(g: &PrimitiveGoal, outcome: PrimitiveOutcome) -> PrimitiveResult {
+    PrimitiveResult {
+        header: Header::default(),
+        goal_id: g.goal_id,
+        ticks_taken: 100,
+        max_spindle_torque: 0.0,
+        kind: g.kind,
+        outcome: outcome.to_raw(),
+    }
+}
+
+/// Runs the executive with every primitive succeeding and the beliefs `after(kind)` after
+/// each; returns the primitives executed.
+fn run_all_succeeding(
+    first: PredicateBelief,
+    after: impl Fn(PrimitiveKind) -> PredicateBelief,
+) -> Vec<PrimitiveKind> {
+    let mut e = executive();
+    let mut d = e.start(&first).unwrap();
+    let mut done = Vec::new();
+    for _ in 0..20 {
+        let g = match d {
+            Decision::Dispatch(g) => g,
+            Decision::Finish(state) => {
+                assert_eq!(state, PlanState::Done);
+                return done;
+            }
+        };
+        let kind = g.kind().unwrap();
+        done.push(kind);
+        d = e
+            .on_result(&result(&g, PrimitiveOutcome::Succeeded), &after(kind))
+            .unwrap()
+            .expect("a decision");
+    }
+    panic!("no end after 20 steps: {done:?}");
+}
+
+#[test]
+fn the_three_situations_of_the_paper_take_3_4_and_5_steps() {
+    use PrimitiveKind::*;
+    // Accurate: aimed and clear from the start.
+    let steps = run_all_succeeding(belief(0, 0.95, 0.97), |_| belief(1, 0.95, 0.97));
+    assert_eq!(steps, [Approach, Insert, Disassemble]);
+    // Inaccurate: not aimed until Mate.
+    let steps = run_all_succeeding(belief(0, 0.2, 0.97), |k| match k {
+        Approach => belief(1, 0.2, 0.97),
+        _ => belief(2, 0.96, 0.97),
+    });
+    assert_eq!(steps, [Approach, Mate, Insert, Disassemble]);
+    // Inaccurate with an obstacle: neither until Mate and Push.
+    let steps = run_all_succeeding(belief(0, 0.15, 0.2), |k| match k {
+        Approach => belief(1, 0.15, 0.2),
+        Mate => belief(2, 0.96, 0.2),
+        _ => belief(3, 0.96, 0.97),
+    });
+    assert_eq!(steps, [Approach, Mate, Push, Insert, Disassemble]);
+}
+
+#[test]
+fn a_mate_that_perception_does_not_confirm_is_tried_again() {
+    let mut e = executive();
+    let approach = goal(e.start(&belief(0, 0.2, 0.97)).unwrap());
+    let d = e
+        .on_result(
+            &result(&approach, PrimitiveOutcome::Succeeded),
+            &belief(1, 0.2, 0.97),
+        )
+        .unwrap()
+        .unwrap();
+    let mate = goal(d);
+    assert_eq!(mate.kind(), Ok(PrimitiveKind::Mate));
+    // Mate reports success but the fresh belief still doubts the aim: mate again.
+    let again = goal(
+        e.on_result(
+            &result(&mate, PrimitiveOutcome::Succeeded),
+            &belief(2, 0.3, 0.97),
+        )
+        .unwrap()
+        .unwrap(),
+    );
+    assert_eq!(again.kind(), Ok(PrimitiveKind::Mate));
+    assert!(again.goal_id > mate.goal_id);
+    // Each step is recorded with the belief it acted on.
+    let steps = e.steps();
+    assert_eq!(steps.len(), 2);
+    assert_eq!(steps[1].belief_tick, 1);
+    assert!((steps[1].p_aim - 0.2).abs() < 1e-6);
+}
+
+#[test]
+fn a_failing_insert_is_replanned_then_given_up_after_the_retry_bound() {
+    let mut e = executive();
+    let mut g = goal(e.start(&belief(0, 0.95, 0.97)).unwrap());
+    g = goal(
+        e.on_result(
+            &result(&g, PrimitiveOutcome::Succeeded),
+            &belief(1, 0.95, 0.97),
+        )
+        .unwrap()
+        .unwrap(),
+    );
+    assert_eq!(g.kind(), Ok(PrimitiveKind::Insert));
+    let mut failures = 0;
+    loop {
+        let d = e
+            .on_result(
+                &result(&g, PrimitiveOutcome::NoEngagement),
+                &belief(2, 0.95, 0.97),
+            )
+            .unwrap()
+            .unwrap();
+        failures += 1;
+        match d {
+            Decision::Dispatch(next) => {
+                assert_eq!(next.kind(), Ok(PrimitiveKind::Insert));
+                g = next;
+            }
+            Decision::Finish(state) => {
+                assert_eq!(state, PlanState::Failed);
+                break;
+            }
+        }
+    }
+    assert_eq!(failures, MAX_FAILURES_PER_PRIMITIVE);
+}
+
+#[test]
+fn a_seized_bolt_ends_the_run_at_once_and_stale_results_are_ignored() {
+    let mut e = executive();
+    let mut g = goal(e.start(&belief(0, 0.95, 0.97)).unwrap());
+    for _ in 0..2 {
+        g = goal(
+            e.on_result(
+                &result(&g, PrimitiveOutcome::Succeeded),
+                &belief(1, 0.95, 0.97),
+            )
+            .unwrap()
+            .unwrap(),
+        );
+    }
+    assert_eq!(g.kind(), Ok(PrimitiveKind::Disassemble));
+    let mut stale = result(&g, PrimitiveOutcome::Succeeded);
+    stale.goal_id = g.goal_id - 1;
+    assert_eq!(e.on_result(&stale, &belief(2, 0.95, 0.97)).unwrap(), None);
+    let d = e
+        .on_result(
+            &result(&g, PrimitiveOutcome::Seized),
+            &belief(2, 0.95, 0.97),
+        )
+        .unwrap();
+    assert_eq!(d, Some(Decision::Finish(PlanState::Failed)));
+}
