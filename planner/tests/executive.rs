@@ -1,6 +1,8 @@
 //! The executive without the bus: the beliefs choose the primitives, results move the state
 //! on, failures lead to replanning, and retries are bounded.
 
+#![allow(clippy::unwrap_used)] // helpers of tests, outside #[test] functions
+
 mod common;
 
 use common::domains;
