@@ -20,11 +20,13 @@ use crate::trajectory::MotionLimits;
 
 /// Fresh beliefs without a bolt that end the primitive.
 const MAX_UNSEEN: u32 = 3;
-/// Position error and speed below which the tool is at rest for a look, m and m/s. The look
-/// is placed by the tool pose of its frame, so the tool need not sit exactly on its target
-/// (joint friction makes the hold hunt by a few tenths of a millimetre).
-const REST_ERROR: f64 = 0.001;
-const REST_SPEED: f64 = 0.01;
+/// Position error and speed below which the tool is at rest for a look, m and m/s: a look
+/// taken while the tool still lags its target would correct for the lag and never converge.
+const REST_ERROR: f64 = 0.0003;
+const REST_SPEED: f64 = 0.005;
+/// Ticks after a move after which the loop looks even if the tool has not come to rest
+/// (the look is placed by its frame's tool pose, so it is still right, only less useful).
+const MAX_SETTLE_TICKS: u64 = 1500;
 /// Ticks at rest before looking.
 const SETTLE_TICKS: u32 = 30;
 
@@ -50,6 +52,7 @@ pub struct Mate {
     unseen: u32,
     settled: Dwell,
     residual: f64,
+    moved_at: u64,
 }
 
 impl Mate {
@@ -66,6 +69,7 @@ impl Mate {
         self.hold = Some(TaskTarget::hold(*from));
         self.phase = 1;
         self.motion.start(t.tick, *from, &[], limits());
+        self.moved_at = t.tick;
         self.corrections = 0;
         self.unseen = 0;
         self.settled.reset();
@@ -94,7 +98,8 @@ impl Mate {
         if self.phase == 1 {
             let error = (target.pose.translation.vector - t.position()).norm();
             let rest = self.motion.finished(t.tick) && error < REST_ERROR && t.speed() < REST_SPEED;
-            if self.settled.hold(rest, SETTLE_TICKS) {
+            let waited = t.tick.saturating_sub(self.moved_at) > MAX_SETTLE_TICKS;
+            if self.settled.hold(rest, SETTLE_TICKS) || waited {
                 self.phase = 0;
                 self.hold = Some(target);
                 self.look_after = t.tick;
@@ -115,6 +120,15 @@ impl Mate {
         self.unseen = 0;
         let offset = Vector3::from(belief.bolt_offset);
         self.residual = offset.x.hypot(offset.y);
+        tracing::debug!(
+            tick = t.tick,
+            belief_tick = belief.header.tick,
+            residual_mm = self.residual * 1e3,
+            offset_mm = ?[offset.x * 1e3, offset.y * 1e3],
+            corrections = self.corrections,
+            hold_error_mm = ?self.hold.map(|h| (h.pose.translation.vector - t.position()) * 1e3),
+            "mate look"
+        );
         if self.residual <= p.tolerance_m {
             return (action, Progress::Done(PrimitiveOutcome::Succeeded));
         }
@@ -126,6 +140,7 @@ impl Mate {
         let from = self.hold.map_or(t.tool, |h| h.pose);
         let hover = pose_above(&head, &self.up, p.hover_m, &from.rotation);
         self.motion.start(t.tick, from, &[hover], limits());
+        self.moved_at = t.tick;
         self.settled.reset();
         self.phase = 1;
         (action, running(1))
