@@ -61,6 +61,10 @@ struct RunArgs {
     /// Seed of the episode (printed by the simulator; same seed, same run).
     #[arg(long)]
     seed: Option<u64>,
+    /// Print the episode (executed primitives, verdict, timing) as one JSON object instead
+    /// of the tables.
+    #[arg(long)]
+    json: bool,
 }
 
 #[derive(Debug, Subcommand)]
@@ -163,7 +167,20 @@ fn run(args: &RunArgs) -> Result<ExitCode> {
     }
     let (result, instance) = run_once(&launch, args.instance.as_deref(), args.reports.as_ref())?;
     let machine = Machine::detect();
-    println!("{}", summary::render(&result, &machine));
+    if args.json {
+        let episode = summary::episode(&result.reports);
+        let out = serde_json::json!({
+            "outcome": summary::outcome_text(&result.outcome),
+            "wall_s": result.wall.as_secs_f64(),
+            "scenario": args.scenario,
+            "seed": args.seed,
+            "steps": episode.as_ref().map(|e| e.steps.clone()).unwrap_or_default(),
+            "verdict": episode,
+        });
+        println!("{}", serde_json::to_string_pretty(&out)?);
+    } else {
+        println!("{}", summary::render(&result, &machine));
+    }
     if let Some(path) = &args.profile {
         let profile = RunProfile {
             instance: instance.as_str(),

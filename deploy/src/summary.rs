@@ -80,6 +80,79 @@ pub fn latency_table(hops: &[LatencySummary]) -> String {
     out
 }
 
+/// The episode as the planner and the simulator report it: the executed primitives with the
+/// belief behind each, and the simulator's verdict.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Episode {
+    /// The executed primitives, in order (the planner's records).
+    #[serde(skip)]
+    pub steps: Vec<serde_json::Value>,
+    /// `done`, `failed`, or `unfinished` (the episode's budget ran out first).
+    pub planner: String,
+    /// Bolts out of their thread at the end.
+    pub bolts_out: u64,
+    /// Sim time of the episode, s.
+    pub sim_s: f64,
+    /// Ticks on which an arm link touched the pack.
+    pub arm_pack_contact_ticks: u64,
+}
+
+/// The episode of a run, when the set had a simulator and a planner.
+pub fn episode(reports: &[ProcessReport]) -> Option<Episode> {
+    let sim = reports.iter().find(|r| r.process == "sim")?;
+    let planner = reports.iter().find(|r| r.process == "planner")?;
+    let count = |r: &ProcessReport, k: &str| r.counters.get(k).copied().unwrap_or(0);
+    let state = if count(planner, "done") == 1 {
+        "done"
+    } else if count(planner, "failed") == 1 {
+        "failed"
+    } else {
+        "unfinished"
+    };
+    Some(Episode {
+        steps: planner.records.clone(),
+        planner: state.to_owned(),
+        bolts_out: count(sim, "bolts_out"),
+        sim_s: count(sim, "sim_time_ms") as f64 * 1e-3,
+        arm_pack_contact_ticks: count(sim, "arm_pack_contacts"),
+    })
+}
+
+/// The episode as a table: one line per executed primitive.
+pub fn episode_table(e: &Episode) -> String {
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "episode: planner {}, {} step(s), {} bolt(s) out, {:.2} s sim time",
+        e.planner,
+        e.steps.len(),
+        e.bolts_out,
+        e.sim_s
+    );
+    let _ = writeln!(
+        out,
+        "{:>4}  {:<12} {:<18} {:>7} {:>8} {:>7} {:>9}  plan chosen",
+        "step", "primitive", "outcome", "p(aim)", "p(clear)", "ticks", "max Nm"
+    );
+    for (i, s) in e.steps.iter().enumerate() {
+        let text = |k: &str| s[k].as_str().unwrap_or("?").to_owned();
+        let num = |k: &str| s[k].as_f64().unwrap_or(f64::NAN);
+        let _ = writeln!(
+            out,
+            "{:>4}  {:<12} {:<18} {:>7.3} {:>8.3} {:>7} {:>9.2}  {}",
+            i + 1,
+            text("primitive"),
+            text("outcome"),
+            num("p_aim"),
+            num("p_clear"),
+            s["ticks"].as_u64().unwrap_or(0),
+            num("max_spindle_torque_nm"),
+            text("plan")
+        );
+    }
+    out
+}
+
 /// The human-readable summary of a run.
 pub fn render(result: &RunResult, machine: &Machine) -> String {
     let mut out = String::new();
@@ -91,6 +164,10 @@ pub fn render(result: &RunResult, machine: &Machine) -> String {
     );
     let _ = writeln!(out, "machine: {machine}");
     let _ = writeln!(out);
+    if let Some(e) = episode(&result.reports) {
+        out.push_str(&episode_table(&e));
+        let _ = writeln!(out);
+    }
     let _ = writeln!(out, "{:<14} {:>8}  {:<26} did", "process", "pid", "exit");
     for c in &result.children {
         let did = result

@@ -391,6 +391,7 @@ pub fn run(
             .collect();
     }
     r.count("done", u64::from(finished == Some(PlanState::Done)));
+    r.count("failed", u64::from(finished == Some(PlanState::Failed)));
     r.latency = vec![hop.summary(), think.summary()];
     result
 }

@@ -8,8 +8,8 @@ use system_tests::*;
 /// A watchdog against hangs, not a performance bound.
 const WATCHDOG: Duration = Duration::from_secs(120);
 
-fn primitives(planner: &serde_json::Value) -> Vec<String> {
-    planner["records"]
+fn primitives(run: &serde_json::Value) -> Vec<String> {
+    run["steps"]
         .as_array()
         .map(|steps| {
             steps
@@ -42,16 +42,38 @@ fn accurate_takes_three_steps_and_inaccurate_four() {
         ),
     ] {
         let dir = scratch(&format!("paper_{scenario}"));
-        let launch = launch_file(&dir, &["--scenario", scenario, "--seed", "1"]);
-        let run = start_reported(&launch, &dir, scenario);
-        let out = run.launcher.finish(WATCHDOG);
+        let instance = unique_instance(scenario);
+        let run = start(
+            &bin("disasm"),
+            &[
+                "run",
+                "--instance",
+                &instance,
+                "--scenario",
+                scenario,
+                "--seed",
+                "1",
+                "--json",
+            ],
+            &dir,
+            scenario,
+        );
+        let out = run.finish(WATCHDOG);
         assert!(out.status.success(), "{scenario}:\n{}", out.stderr);
-        let planner = report(&run.reports, "planner");
-        assert_eq!(primitives(&planner), expected, "{scenario}");
-        assert_eq!(counter(&planner, "done"), 1, "{scenario}");
-        let sim = report(&run.reports, "sim");
-        assert_eq!(counter(&sim, "bolts_out"), 1, "{scenario}");
-        assert_eq!(counter(&sim, "planner_done"), 1, "{scenario}");
-        assert!(leftovers(&run.instance).is_empty(), "{scenario}");
+        let json: serde_json::Value = serde_json::from_str(&out.stdout).unwrap_or_else(|e| {
+            panic!("{scenario}: --json printed no JSON ({e}):\n{}", out.stdout)
+        });
+        assert_eq!(primitives(&json), expected, "{scenario}");
+        assert_eq!(json["verdict"]["planner"], "done", "{scenario}");
+        assert_eq!(json["verdict"]["bolts_out"], 1, "{scenario}");
+        assert_eq!(json["outcome"], "completed", "{scenario}");
+        for step in json["steps"].as_array().into_iter().flatten() {
+            // The belief behind every decision is recorded.
+            assert!(
+                step["p_aim"].is_number() && step["belief_tick"].is_number(),
+                "{step}"
+            );
+        }
+        assert!(leftovers(&instance).is_empty(), "{scenario}");
     }
 }
