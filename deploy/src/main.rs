@@ -61,6 +61,9 @@ struct RunArgs {
     /// Seed of the episode (printed by the simulator; same seed, same run).
     #[arg(long)]
     seed: Option<u64>,
+    /// How the planner decides: neurosymbolic (the paper's) or classic (its baseline).
+    #[arg(long)]
+    method: Option<String>,
     /// Print the episode (executed primitives, verdict, timing) as one JSON object instead
     /// of the tables.
     #[arg(long)]
@@ -164,6 +167,19 @@ fn run(args: &RunArgs) -> Result<ExitCode> {
                 )
             })?;
         sim.args.extend(sim_args);
+    }
+    if let Some(method) = &args.method {
+        let planner = launch
+            .processes
+            .iter_mut()
+            .find(|p| p.name == "planner")
+            .with_context(|| {
+                format!(
+                    "{} has no process named 'planner' to give --method",
+                    launch.source
+                )
+            })?;
+        planner.args.extend(["--method".to_owned(), method.clone()]);
     }
     let (result, instance) = run_once(&launch, args.instance.as_deref(), args.reports.as_ref())?;
     let machine = Machine::detect();

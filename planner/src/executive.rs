@@ -31,6 +31,17 @@ pub const MAX_FAILURES_PER_PRIMITIVE: u32 = 3;
 /// Sim-time budget of one goal, ms.
 pub const GOAL_TIMEOUT_MS: u64 = 20_000;
 
+/// How decisions are made.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum Method {
+    /// The paper's: the neural predicates' probabilities choose the primitives.
+    #[default]
+    Neurosymbolic,
+    /// The paper's baseline: perception then control, trusting the coarse pose; the
+    /// predicates are taken as true, so no Mate and no Push (same controller, same world).
+    Classic,
+}
+
 /// What the executive knows for certain about the one bolt it works on.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct Facts {
@@ -85,6 +96,7 @@ pub struct Executive {
     pending: Option<(PrimitiveGoal, Step)>,
     steps: Vec<Step>,
     search: SearchConfig,
+    method: Method,
 }
 
 fn p_true(softmax: [f32; 2]) -> f64 {
@@ -111,6 +123,11 @@ fn kind_of(action: &str) -> Option<PrimitiveKind> {
 impl Executive {
     /// An executive for `task` planning in `domain` (the bolt domain of `domains/bolt.pddl`).
     pub fn new(domain: Domain, task: TaskSpec) -> Self {
+        Self::with_method(domain, task, Method::Neurosymbolic)
+    }
+
+    /// The same, deciding by `method`.
+    pub fn with_method(domain: Domain, task: TaskSpec, method: Method) -> Self {
         Self {
             domain,
             task,
@@ -124,6 +141,7 @@ impl Executive {
                 heuristic: HeuristicKind::Blind,
                 ..SearchConfig::default()
             },
+            method,
         }
     }
 
@@ -166,7 +184,10 @@ impl Executive {
             return Ok(Decision::Finish(PlanState::Done));
         }
         let problem = parse_problem(&self.domain, &self.problem_text(), "<executive>")?;
-        let (p_aim, p_clear) = (p_true(belief.target_aim), p_true(belief.target_clear));
+        let (p_aim, p_clear) = match self.method {
+            Method::Neurosymbolic => (p_true(belief.target_aim), p_true(belief.target_clear)),
+            Method::Classic => (1.0, 1.0),
+        };
         let beliefs = [
             Belief::from_softmax("(target_aim bolt1)", [p_aim, 1.0 - p_aim]),
             Belief::from_softmax("(target_clear bolt1)", [p_clear, 1.0 - p_clear]),
@@ -303,6 +324,7 @@ const POLL: std::time::Duration = std::time::Duration::from_millis(1);
 pub fn run(
     ctx: &mut services::process::ProcessContext,
     domain: Domain,
+    method: Method,
     peer_timeout: std::time::Duration,
     startup: std::time::Duration,
 ) -> std::result::Result<(), services::process::BodyError> {
@@ -336,7 +358,7 @@ pub fn run(
         if exec.is_none()
             && let Some(task) = task_rx.try_recv()?
         {
-            exec = Some(Executive::new(domain.clone(), task));
+            exec = Some(Executive::with_method(domain.clone(), task, method));
         }
         let mut decision = None;
         if let (Some(e), Some(belief)) = (exec.as_mut(), log.latest) {

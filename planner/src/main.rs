@@ -23,6 +23,9 @@ struct Cli {
     /// The PDDL domain of the primitives the executive plans with.
     #[arg(long, default_value = concat!(env!("CARGO_MANIFEST_DIR"), "/domains/bolt.pddl"))]
     domain: std::path::PathBuf,
+    /// How the executive decides: by the neural predicates, or the classic baseline.
+    #[arg(long, value_enum, default_value_t = planner::executive::Method::Neurosymbolic)]
+    method: planner::executive::Method,
 }
 
 fn main() -> ExitCode {
@@ -39,6 +42,6 @@ fn main() -> ExitCode {
     let startup = Duration::from_millis(cli.startup_timeout_ms);
     services::process::run("planner", &cli.common, |ctx| {
         let domain = planner::parse_domain_file(&cli.domain.to_string_lossy())?;
-        planner::executive::run(ctx, domain, cli.common.peer_timeout(), startup)
+        planner::executive::run(ctx, domain, cli.method, cli.common.peer_timeout(), startup)
     })
 }

@@ -198,3 +198,23 @@ fn a_seized_bolt_ends_the_run_at_once_and_stale_results_are_ignored() {
         .unwrap();
     assert_eq!(d, Some(Decision::Finish(PlanState::Failed)));
 }
+
+#[test]
+fn the_classic_baseline_trusts_the_coarse_pose_whatever_perception_says() {
+    use planner::executive::Method;
+    let domain = parse_domain_file(&domains().join("bolt.pddl").to_string_lossy()).unwrap();
+    let mut e = Executive::with_method(domain, task(), Method::Classic);
+    let doubtful = belief(0, 0.05, 0.05);
+    let mut g = goal(e.start(&doubtful).unwrap());
+    let mut kinds = vec![g.kind().unwrap()];
+    while let Decision::Dispatch(next) = e
+        .on_result(&result(&g, PrimitiveOutcome::Succeeded), &doubtful)
+        .unwrap()
+        .unwrap()
+    {
+        kinds.push(next.kind().unwrap());
+        g = next;
+    }
+    use PrimitiveKind::*;
+    assert_eq!(kinds, [Approach, Insert, Disassemble], "no Mate, no Push");
+}
