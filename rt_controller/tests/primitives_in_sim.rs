@@ -36,6 +36,7 @@ fn seated(seed: u64) -> (SimEpisode, Pose) {
     let target = ep.coarse();
     assert_eq!(approach(&mut ep, target), PrimitiveOutcome::Succeeded);
     assert_eq!(insert(&mut ep, target), PrimitiveOutcome::Succeeded);
+    assert_insert_limit(&ep);
     (ep, target)
 }
 
@@ -285,4 +286,27 @@ fn a_seized_bolt_is_reported_seized_not_turned_forever() {
         r.max_spindle_torque
     );
     assert_eq!(ep.world.bolts()[0].phase, BoltPhase::Seated);
+}
+
+#[test]
+fn an_approach_out_of_reach_ends_with_a_reason_within_its_timeout() {
+    let mut ep = SimEpisode::new("accurate", 1);
+    let mut target = ep.coarse();
+    target.position[0] += 1.5; // far beyond the arm's 0.8 m reach
+    let mut goal = ep.goal(
+        PrimitiveKind::Approach,
+        target,
+        ApproachParams::default().encode(),
+    );
+    goal.timeout_ms = 4000;
+    let r = ep.run(goal, 5000);
+    let outcome = r.outcome().unwrap();
+    assert!(
+        matches!(
+            outcome,
+            PrimitiveOutcome::Timeout | PrimitiveOutcome::SafetyStop
+        ),
+        "{outcome:?}"
+    );
+    assert!(r.ticks_taken <= 4000);
 }
