@@ -76,6 +76,10 @@ struct RunArgs {
     /// Sim time to run, seconds (default: the scenario's).
     #[arg(long)]
     duration_s: Option<f64>,
+    /// The arm's URDF, instead of the scenario's `[arm] urdf` (any 7-DOF arm; meshes fall
+    /// back to their bounding shapes). The controller must be given the same file.
+    #[arg(long)]
+    urdf: Option<std::path::PathBuf>,
     /// Seed of the episode: with the scenario it fixes everything.
     #[arg(long, default_value_t = 0)]
     seed: u64,
@@ -174,13 +178,17 @@ fn run_process(cli: RunArgs) -> ExitCode {
             }
         }
     }
-    let scenario = match Scenario::from_file(&scenario_path(&cli.scenario)) {
+    let mut scenario = match Scenario::from_file(&scenario_path(&cli.scenario)) {
         Ok(s) => s,
         Err(e) => {
             eprintln!("sim: {e}");
             return ExitCode::from(2);
         }
     };
+    if let Some(urdf) = &cli.urdf {
+        // Relative to where the command runs, like any path on a command line.
+        scenario.arm.urdf = std::path::absolute(urdf).unwrap_or_else(|_| urdf.clone());
+    }
     let duration_s = cli.duration_s.unwrap_or(scenario.episode.duration_s);
     if !(duration_s.is_finite() && duration_s > 0.0) {
         eprintln!("sim: --duration-s must be a positive number of seconds, got {duration_s}");

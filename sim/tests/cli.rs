@@ -1,0 +1,42 @@
+//! The simulator process's command line: another arm's URDF by path.
+#![allow(clippy::unwrap_used)] // Tests: a failed unwrap is a failed test.
+
+use std::process::Command;
+
+fn sim(args: &[&str]) -> (i32, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_sim"))
+        .args(args)
+        .env("DISASM_INSTANCE", format!("sim-cli-{}", std::process::id()))
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn another_urdf_by_path_loads_and_a_missing_one_is_named() {
+    // A ROS-style description of the arm (meshes, transmissions, gazebo tags): the world is
+    // built from it, then the simulator waits for a controller that never comes.
+    let ros = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../rt_controller/tests/data/xmate7_ros.urdf"
+    );
+    let (code, stderr) = sim(&[
+        "--urdf",
+        ros,
+        "--peers",
+        "rt_controller",
+        "--startup-timeout-ms",
+        "200",
+    ]);
+    assert_ne!(code, 0);
+    assert!(stderr.contains("peers not ready"), "{stderr}");
+    let (code, stderr) = sim(&["--urdf", "/nonexistent/arm.urdf"]);
+    assert_ne!(code, 0);
+    assert!(
+        stderr.contains("/nonexistent/arm.urdf: cannot read"),
+        "{stderr}"
+    );
+}
