@@ -72,6 +72,8 @@ pub fn run(
     let mut bolt_frames = 0u64;
     let mut obstacle_frames = 0u64;
     let mut refused_frames = 0u64;
+    // The exact bits of every belief: equal hashes, equal perception of equal runs.
+    let mut belief_hash = services::metrics::StreamHash::default();
 
     let result: Result<(), BodyError> = loop {
         // Drained on every pass, also while idle: iceoryx2 completes a subscriber's connection
@@ -108,6 +110,16 @@ pub fn run(
                         tracing::warn!("wrist frame of tick {} refused: {e}", belief.header.tick);
                     }
                 }
+                belief_hash.add_u64(belief.header.tick);
+                belief_hash.add_f64s(&belief.bolt_offset);
+                belief_hash.add_f64s(&[
+                    f64::from(belief.target_aim[0]),
+                    f64::from(belief.target_clear[0]),
+                ]);
+                for o in belief.obstacles() {
+                    belief_hash.add_f64s(&o.position);
+                    belief_hash.add_f64s(&o.half_extent);
+                }
                 if let Err(e) = belief_tx.send(&belief) {
                     break Err(e.into());
                 }
@@ -134,6 +146,7 @@ pub fn run(
     r.count("bolt_frames", bolt_frames);
     r.count("obstacle_frames", obstacle_frames);
     r.count("refused_frames", refused_frames);
+    r.count("belief_hash", belief_hash.value());
     r.latency = vec![frame_hop.summary(), compute.summary()];
     result
 }

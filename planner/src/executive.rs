@@ -145,6 +145,14 @@ impl Executive {
         }
     }
 
+    /// The tick of the frame a result at `tick` must be judged on: the last camera tick at or
+    /// before it. Deciding on an older belief because the newest had not arrived yet would
+    /// make the episode depend on the machine's timing.
+    pub fn frame_for(&self, tick: u64) -> u64 {
+        let period = u64::from(self.task.camera_period_ticks.max(1));
+        tick - tick % period
+    }
+
     /// The steps executed so far.
     pub fn steps(&self) -> &[Step] {
         &self.steps
@@ -178,8 +186,10 @@ impl Executive {
         text
     }
 
-    /// Plans from the present facts under `belief`; the first action becomes a goal.
-    fn plan(&mut self, belief: &PredicateBelief) -> Result<Decision> {
+    /// Plans from the present facts under `belief`; the first action becomes a goal that
+    /// starts on the tick after `answering` (the tick of the belief or result it answers), so
+    /// the controller starts it on the same tick however fast the planner was.
+    fn plan(&mut self, belief: &PredicateBelief, answering: u64) -> Result<Decision> {
         if self.facts.disassembled {
             return Ok(Decision::Finish(PlanState::Done));
         }
@@ -200,7 +210,7 @@ impl Executive {
             tracing::warn!("no plan from {:?}", self.facts);
             return Ok(Decision::Finish(PlanState::Failed));
         };
-        let goal = self.goal(kind, belief.header.tick);
+        let goal = self.goal(kind, answering + 1);
         let step = Step {
             primitive: kind,
             outcome: PrimitiveOutcome::Timeout,
@@ -216,7 +226,7 @@ impl Executive {
         Ok(Decision::Dispatch(goal))
     }
 
-    fn goal(&mut self, kind: PrimitiveKind, tick: u64) -> PrimitiveGoal {
+    fn goal(&mut self, kind: PrimitiveKind, start_tick: u64) -> PrimitiveGoal {
         let bolt =
             self.task.bolts()[self.task.target_bolt as usize % self.task.bolts().len().max(1)];
         let params = match kind {
@@ -235,7 +245,7 @@ impl Executive {
         self.next_goal += 1;
         PrimitiveGoal {
             header: Header {
-                tick,
+                tick: start_tick,
                 ..Header::default()
             },
             goal_id: id,
@@ -252,7 +262,7 @@ impl Executive {
         if self.task.bolts().is_empty() {
             return Ok(Decision::Finish(PlanState::Failed));
         }
-        self.plan(belief)
+        self.plan(belief, belief.header.tick)
     }
 
     /// The next decision after `result`, with the newest `belief`. A result for a goal
@@ -311,7 +321,7 @@ impl Executive {
                 f.above = false;
             }
         }
-        self.plan(belief).map(Some)
+        self.plan(belief, result.header.tick).map(Some)
     }
 }
 
@@ -347,6 +357,7 @@ pub fn run(
     let mut exec: Option<Executive> = None;
     let mut finished: Option<PlanState> = None;
     let mut started = false;
+    let mut waiting: Option<PrimitiveResult> = None;
 
     let result: std::result::Result<(), services::process::BodyError> = loop {
         let mut heard = false;
@@ -366,9 +377,20 @@ pub fn run(
             if !started {
                 started = true;
                 decision = Some(e.start(&belief)?);
-            } else if let Some(r) = result_rx.recv_timeout(POLL)? {
+            } else if waiting.is_none()
+                && let Some(r) = result_rx.recv_timeout(POLL)?
+            {
                 heard = true;
-                decision = e.on_result(&r, &log.latest.unwrap_or(belief))?;
+                waiting = Some(r);
+            }
+            // A result is answered once the belief about its frame is in.
+            if let Some(r) = waiting
+                && belief.header.tick >= e.frame_for(r.header.tick)
+            {
+                waiting = None;
+                decision = e.on_result(&r, &belief)?;
+            } else if waiting.is_some() {
+                std::thread::sleep(POLL);
             }
             if decision.is_some() {
                 think.record_ns(since_ns(t0));
@@ -395,7 +417,13 @@ pub fn run(
         } else {
             match follower.keep_waiting() {
                 Ok(true) => {}
-                Ok(false) => break Ok(()),
+                Ok(false) => {
+                    // The episode is over: what perception sent before its end still counts.
+                    while let Some(b) = belief_rx.try_recv()? {
+                        log.push(b);
+                    }
+                    break Ok(());
+                }
                 Err(e) => break Err(e.into()),
             }
         }

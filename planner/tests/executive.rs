@@ -23,6 +23,8 @@ fn task() -> TaskSpec {
         thread_length_m: 0.01,
         bolt_count: 1,
         target_bolt: 0,
+        camera_period_ticks: 33,
+        reserved: 0,
     }
 }
 

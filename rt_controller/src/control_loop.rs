@@ -63,6 +63,8 @@ pub fn run(
     let mut out_of_order = 0u64;
     let (mut goals, mut results) = (0u64, 0u64);
     let mut deadline_misses = 0u64;
+    let mut goal_hash = services::metrics::StreamHash::default();
+    let mut waiting_goal: Option<shared_types::PrimitiveGoal> = None;
 
     let result: Result<(), BodyError> = loop {
         match state_rx.recv_timeout(WAIT_SLICE) {
@@ -78,11 +80,21 @@ pub fn run(
                 if let Err(e) = take_beliefs(&belief_rx, &mut controller) {
                     break Err(e.into());
                 }
-                let goal = match goal_rx.try_recv() {
-                    Ok(g) => g,
-                    Err(e) => break Err(e.into()),
-                };
-                goals += u64::from(goal.is_some());
+                if waiting_goal.is_none() {
+                    match goal_rx.try_recv() {
+                        Ok(g) => waiting_goal = g,
+                        Err(e) => break Err(e.into()),
+                    }
+                }
+                // A goal starts on the tick it names, not on whichever tick it arrived by.
+                let goal = waiting_goal.take_if(|g| g.header.tick <= state.header.tick);
+                if let Some(g) = &goal {
+                    tracing::debug!(goal = g.goal_id, tick = state.header.tick, "goal arrived");
+                    goals += 1;
+                    // When each goal started: equal hashes, equal dispatch of equal runs.
+                    goal_hash.add_u64(g.goal_id);
+                    goal_hash.add_u64(state.header.tick);
+                }
                 let out = controller.tick(&state, goal.as_ref());
                 compute.record_ns(since_ns(t0));
                 let mut sent = Ok(());
@@ -125,6 +137,7 @@ pub fn run(
     r.count("out_of_order_states", out_of_order);
     r.count("deadline_misses", deadline_misses);
     r.count("goals", goals);
+    r.count("goal_hash", goal_hash.value());
     r.count("results", results);
     let safety = controller.safety();
     let n = safety.interventions();

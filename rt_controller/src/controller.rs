@@ -38,7 +38,10 @@ pub struct Controller {
     runner: PrimitiveRunner,
     safety: SafetyLayer,
     history: PoseHistory,
-    belief: Option<PredicateBelief>,
+    /// The newest belief and the one before it: a belief about the frame of the tick being
+    /// answered may or may not have arrived yet (perception works on it while we do), so it
+    /// is used from the next tick on, whatever the timing.
+    beliefs: [Option<PredicateBelief>; 2],
     started: bool,
 }
 
@@ -53,18 +56,18 @@ impl Controller {
             runner: PrimitiveRunner::new(JointVector::zeros()),
             safety: SafetyLayer::new(limits),
             history: PoseHistory::default(),
-            belief: None,
+            beliefs: [None, None],
             started: false,
         }
     }
 
-    /// Takes a belief from perception; the newest is what primitives see.
+    /// Takes a belief from perception; primitives see the newest one about a frame before
+    /// the tick they answer.
     pub fn observe(&mut self, belief: &PredicateBelief) {
-        if self
-            .belief
-            .is_none_or(|b| belief.header.tick >= b.header.tick)
-        {
-            self.belief = Some(*belief);
+        match self.beliefs[0] {
+            Some(b) if belief.header.tick < b.header.tick => {}
+            Some(b) if belief.header.tick == b.header.tick => self.beliefs[0] = Some(*belief),
+            newest => self.beliefs = [Some(*belief), newest],
         }
     }
 
@@ -86,7 +89,7 @@ impl Controller {
             state,
             tool,
             tool_velocity: self.model.jacobian(&poses) * qd,
-            belief: self.belief.as_ref(),
+            belief: belief_before(&self.beliefs, state.header.tick),
             history: &self.history,
         };
         let mut out = self.runner.tick(&tick, goal, &self.model, &poses, &q, &qd);
@@ -122,4 +125,9 @@ impl Controller {
     pub fn runner(&self) -> &PrimitiveRunner {
         &self.runner
     }
+}
+
+/// The newest of `beliefs` about a frame before `tick`.
+fn belief_before(beliefs: &[Option<PredicateBelief>; 2], tick: u64) -> Option<&PredicateBelief> {
+    beliefs.iter().flatten().find(|b| b.header.tick < tick)
 }

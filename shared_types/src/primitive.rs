@@ -57,7 +57,9 @@ wire_enum! {
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[type_name("disasm/PrimitiveGoal/v1")]
 pub struct PrimitiveGoal {
-    /// Sequence number, tick at which the goal was issued, publish time.
+    /// Sequence number, the tick at which the goal starts, publish time. The controller
+    /// starts it on the first state of that tick or later: a goal answering tick k says k + 1,
+    /// so it starts on the same tick however early it arrives.
     pub header: Header,
     /// Identifies this goal in feedback and result; increasing per planner.
     pub goal_id: u64,

@@ -32,6 +32,11 @@ pub struct TaskSpec {
     pub bolt_count: u32,
     /// The bolt of the paper's single-bolt experiments (the first to remove).
     pub target_bolt: u32,
+    /// Ticks between camera frames (33 at 30 Hz): a result at tick k is judged on the belief
+    /// about the last frame at or before k.
+    pub camera_period_ticks: u32,
+    /// Reserved, zero.
+    pub reserved: u32,
 }
 
 impl TaskSpec {
@@ -75,5 +80,5 @@ impl PlannerStatus {
 
 impl_message!(TaskSpec, PlannerStatus);
 
-const _: () = assert!(core::mem::size_of::<TaskSpec>() == 24 + 56 * TASK_MAX_BOLTS + 16 + 8);
+const _: () = assert!(core::mem::size_of::<TaskSpec>() == 24 + 56 * TASK_MAX_BOLTS + 16 + 16);
 const _: () = assert!(core::mem::size_of::<PlannerStatus>() == 24 + 8);

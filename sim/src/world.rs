@@ -402,6 +402,8 @@ impl World {
             thread_length_m: self.scenario.bolts.bolt.thread_length_m,
             bolt_count: 0,
             target_bolt: self.scenario.pack.target_bolt as u32,
+            camera_period_ticks: self.scenario.camera_period_ticks() as u32,
+            reserved: 0,
         };
         for (slot, c) in task.bolts.iter_mut().zip(&self.coarse_bolts) {
             *slot = wire_pose(DPose3::from_translation(*c));

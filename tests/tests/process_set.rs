@@ -358,10 +358,18 @@ fn the_same_seed_gives_bit_identical_streams_even_with_another_set_loading_the_m
         let out = run.launcher.finish(WATCHDOG);
         assert!(out.status.success(), "{}", out.stderr);
         let sim = report(&run.reports, "sim");
-        hashes.push((counter(&sim, "state_hash"), counter(&sim, "command_hash")));
+        let ctl = report(&run.reports, "rt_controller");
+        let per = report(&run.reports, "perception");
+        assert!(counter(&ctl, "goals") >= 2, "the planner dispatched primitives");
+        hashes.push((
+            counter(&sim, "state_hash"),
+            counter(&sim, "command_hash"),
+            counter(&per, "belief_hash"),
+            counter(&ctl, "goal_hash"),
+        ));
     }
     assert_eq!(
         hashes[0], hashes[1],
-        "same seed, same bits of every state and command"
+        "same seed, same bits of every state, command and belief, same goals on the same ticks"
     );
 }
