@@ -360,7 +360,10 @@ fn the_same_seed_gives_bit_identical_streams_even_with_another_set_loading_the_m
         let sim = report(&run.reports, "sim");
         let ctl = report(&run.reports, "rt_controller");
         let per = report(&run.reports, "perception");
-        assert!(counter(&ctl, "goals") >= 2, "the planner dispatched primitives");
+        assert!(
+            counter(&ctl, "goals") >= 2,
+            "the planner dispatched primitives"
+        );
         hashes.push((
             counter(&sim, "state_hash"),
             counter(&sim, "command_hash"),
