@@ -10,8 +10,6 @@
 //! `Failed` when a primitive failed too often or no plan exists. Every step is recorded with
 //! the belief it acted on.
 
-use std::fmt::Write as _;
-
 use shared_types::primitive_params::{
     ApproachParams, DisassembleParams, InsertParams, MateParams, PushParams,
 };
@@ -176,14 +174,11 @@ impl Executive {
         if f.disassembled {
             init.push_str(" (disassembled bolt1)");
         }
-        let mut text = String::new();
-        let _ = write!(
-            text,
+        format!(
             "(define (problem now) (:domain bolt-disassembly) \
              (:objects bolt1 - bolt wrist_cam - sensor) (:init {init}) \
              (:goal (disassembled bolt1)))"
-        );
-        text
+        )
     }
 
     /// Plans from the present facts under `belief`; the first action becomes a goal that

@@ -116,11 +116,6 @@ impl Controller {
         &self.safety
     }
 
-    /// The robot model.
-    pub fn model(&self) -> &RobotModel {
-        &self.model
-    }
-
     /// The primitive runner.
     pub fn runner(&self) -> &PrimitiveRunner {
         &self.runner

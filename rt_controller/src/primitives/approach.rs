@@ -9,7 +9,7 @@ use shared_types::PrimitiveOutcome;
 use shared_types::primitive_params::ApproachParams;
 
 use super::motion::Motion;
-use super::{Action, Dwell, Progress, Tick, pose_above, z_axis};
+use super::{Action, Dwell, Progress, Rest, Tick, pose_above, z_axis};
 use crate::trajectory::MotionLimits;
 
 /// Tool speed below which it counts as at rest, m/s.
@@ -63,9 +63,12 @@ impl Approach {
             let fraction = 0.9 * self.motion.fraction(t.tick);
             return (action, Progress::Running { fraction, phase: 0 });
         }
-        let error = (target.pose.translation.vector - t.position()).norm();
-        let at_rest = error < params.tolerance_m && t.speed() < REST_SPEED;
-        if self.settled.hold(at_rest, SETTLE_TICKS) {
+        let rest = Rest {
+            error_m: params.tolerance_m,
+            speed_m_s: REST_SPEED,
+            ticks: SETTLE_TICKS,
+        };
+        if self.settled.at_rest(&rest, &self.motion, &target, t) {
             return (action, Progress::Done(PrimitiveOutcome::Succeeded));
         }
         (

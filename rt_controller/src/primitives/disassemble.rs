@@ -23,7 +23,7 @@ use shared_types::primitive_params::DisassembleParams;
 use shared_types::{PrimitiveOutcome, SpindleMode};
 
 use super::motion::Motion;
-use super::{Action, Dwell, Progress, Tick, z_axis};
+use super::{Action, Dwell, Progress, Release, Tick, z_axis};
 use crate::impedance::{ImpedanceGains, TaskTarget};
 use crate::safety::SpindleDuty;
 use crate::trajectory::MotionLimits;
@@ -72,8 +72,7 @@ pub struct Disassemble {
     retract: Motion,
     /// The outcome decided, reported after the release (and, on success, the retract).
     pending: Option<PrimitiveOutcome>,
-    release_from: f64,
-    release_ticks: u32,
+    release: Release,
     /// Where the feed stood when the release began.
     hold: TaskTarget,
 }
@@ -93,7 +92,6 @@ impl Disassemble {
         self.stall.reset();
         self.free.reset();
         self.pending = None;
-        self.release_ticks = 0;
         self.hold = TaskTarget::hold(t.tool);
     }
 
@@ -126,13 +124,12 @@ impl Disassemble {
             return (Action::hold(target), progress);
         }
         if self.phase == 2 {
-            self.release_ticks += 1;
-            let left = 1.0 - self.release_ticks as f64 * t.dt / RELEASE_S;
+            let (torque, released) = self.release.step(t.dt);
             let mut action = Action::hold(self.hold);
             action.gains = feed_gains();
             action.spindle_mode = SpindleMode::Torque;
-            action.spindle_setpoint = self.release_from * left.max(0.0);
-            if left > 0.0 {
+            action.spindle_setpoint = torque;
+            if !released {
                 let progress = Progress::Running {
                     fraction: 0.9,
                     phase: 2,
@@ -195,7 +192,7 @@ impl Disassemble {
         if outcome.is_some() {
             // Release the spindle from the torque it has now, holding where the feed is.
             self.pending = outcome;
-            self.release_from = t.state.spindle_torque;
+            self.release.start(t.state.spindle_torque, RELEASE_S);
             self.hold = TaskTarget::hold(target.pose);
             self.phase = 2;
         }

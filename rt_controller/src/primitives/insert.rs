@@ -24,7 +24,7 @@ use nalgebra::{Isometry3, Point3, Vector3};
 use shared_types::primitive_params::InsertParams;
 use shared_types::{PrimitiveOutcome, SpindleMode};
 
-use super::{Action, Dwell, Progress, Tick, z_axis};
+use super::{Action, Dwell, Progress, Release, Tick, z_axis};
 use crate::impedance::{ImpedanceGains, TaskTarget};
 use crate::safety::SpindleDuty;
 
@@ -88,8 +88,7 @@ pub struct Insert {
     spindle_integral: f64,
     /// The outcome decided, reported once the spindle is released.
     pending: Option<PrimitiveOutcome>,
-    release_from: f64,
-    release_ticks: u32,
+    release: Release,
     last_spindle: f64,
 }
 
@@ -113,7 +112,6 @@ impl Insert {
         self.search_start_angle = t.state.spindle_angle;
         self.spindle_integral = 0.0;
         self.pending = None;
-        self.release_ticks = 0;
         self.last_spindle = 0.0;
     }
 
@@ -181,10 +179,9 @@ impl Insert {
                 }
             }
             3 => {
-                self.release_ticks += 1;
-                let left = 1.0 - self.release_ticks as f64 * t.dt / RELEASE_S;
-                spindle = self.release_from * left.max(0.0);
-                if left <= 0.0 {
+                let (torque, released) = self.release.step(t.dt);
+                spindle = torque;
+                if released {
                     outcome = self.pending;
                 }
             }
@@ -204,7 +201,7 @@ impl Insert {
         }
         if self.phase < 3 && outcome.is_some() {
             self.pending = outcome.take();
-            self.release_from = self.last_spindle;
+            self.release.start(self.last_spindle, RELEASE_S);
             self.phase = 3;
             spindle = self.last_spindle;
         }

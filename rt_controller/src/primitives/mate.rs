@@ -14,21 +14,22 @@ use shared_types::primitive_params::MateParams;
 use shared_types::{PrimitiveOutcome, belief_flags};
 
 use super::motion::Motion;
-use super::{Action, Dwell, Progress, Tick, pose_above, z_axis};
+use super::{Action, Dwell, Progress, Rest, Tick, pose_above, z_axis};
 use crate::impedance::TaskTarget;
 use crate::trajectory::MotionLimits;
 
 /// Fresh beliefs without a bolt that end the primitive.
 const MAX_UNSEEN: u32 = 3;
-/// Position error and speed below which the tool is at rest for a look, m and m/s: a look
-/// taken while the tool still lags its target would correct for the lag and never converge.
-const REST_ERROR: f64 = 0.0003;
-const REST_SPEED: f64 = 0.005;
+/// When the tool is at rest for a look: a look taken while it still lags its target would
+/// correct for the lag and never converge.
+const REST: Rest = Rest {
+    error_m: 0.0003,
+    speed_m_s: 0.005,
+    ticks: 30,
+};
 /// Ticks after a move after which the loop looks even if the tool has not come to rest
 /// (the look is placed by its frame's tool pose, so it is still right, only less useful).
 const MAX_SETTLE_TICKS: u64 = 1500;
-/// Ticks at rest before looking.
-const SETTLE_TICKS: u32 = 30;
 
 /// Slow, short moves: the correction is millimetres.
 fn limits() -> MotionLimits {
@@ -51,7 +52,6 @@ pub struct Mate {
     corrections: u32,
     unseen: u32,
     settled: Dwell,
-    residual: f64,
     moved_at: u64,
 }
 
@@ -73,12 +73,6 @@ impl Mate {
         self.corrections = 0;
         self.unseen = 0;
         self.settled.reset();
-        self.residual = f64::INFINITY;
-    }
-
-    /// The lateral residual of the last look, m (infinite before the first).
-    pub fn residual(&self) -> f64 {
-        self.residual
     }
 
     /// One tick.
@@ -96,10 +90,8 @@ impl Mate {
         let fraction = 1.0 - 1.0 / (2.0 + self.corrections as f64);
         let running = |phase| Progress::Running { fraction, phase };
         if self.phase == 1 {
-            let error = (target.pose.translation.vector - t.position()).norm();
-            let rest = self.motion.finished(t.tick) && error < REST_ERROR && t.speed() < REST_SPEED;
             let waited = t.tick.saturating_sub(self.moved_at) > MAX_SETTLE_TICKS;
-            if self.settled.hold(rest, SETTLE_TICKS) || waited {
+            if self.settled.at_rest(&REST, &self.motion, &target, t) || waited {
                 self.phase = 0;
                 self.hold = Some(target);
                 self.look_after = t.tick;
@@ -119,17 +111,17 @@ impl Mate {
         }
         self.unseen = 0;
         let offset = Vector3::from(belief.bolt_offset);
-        self.residual = offset.x.hypot(offset.y);
+        let residual = offset.x.hypot(offset.y);
         tracing::debug!(
             tick = t.tick,
             belief_tick = belief.header.tick,
-            residual_mm = self.residual * 1e3,
+            residual_mm = residual * 1e3,
             offset_mm = ?[offset.x * 1e3, offset.y * 1e3],
             corrections = self.corrections,
             hold_error_mm = ?self.hold.map(|h| (h.pose.translation.vector - t.position()) * 1e3),
             "mate look"
         );
-        if self.residual <= p.tolerance_m {
+        if residual <= p.tolerance_m {
             return (action, Progress::Done(PrimitiveOutcome::Succeeded));
         }
         if self.corrections as f64 >= p.max_corrections {

@@ -21,8 +21,8 @@ pub mod motion;
 pub mod push;
 pub mod runner;
 
-use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3, Vector6};
-use shared_types::{PredicateBelief, PrimitiveOutcome, RobotState, SpindleMode};
+use nalgebra::{Isometry3, Point3, Quaternion, Translation3, UnitQuaternion, Vector3, Vector6};
+use shared_types::{Pose, PredicateBelief, PrimitiveOutcome, RobotState, SpindleMode};
 
 use crate::impedance::{ImpedanceGains, TaskTarget};
 use crate::safety::SpindleDuty;
@@ -36,7 +36,6 @@ pub const POSE_HISTORY: usize = 256;
 pub struct PoseHistory {
     ticks: [u64; POSE_HISTORY],
     poses: [Isometry3<f64>; POSE_HISTORY],
-    len: usize,
 }
 
 impl Default for PoseHistory {
@@ -44,7 +43,6 @@ impl Default for PoseHistory {
         Self {
             ticks: [u64::MAX; POSE_HISTORY],
             poses: [Isometry3::identity(); POSE_HISTORY],
-            len: 0,
         }
     }
 }
@@ -55,7 +53,6 @@ impl PoseHistory {
         let i = (tick % POSE_HISTORY as u64) as usize;
         self.ticks[i] = tick;
         self.poses[i] = pose;
-        self.len = (self.len + 1).min(POSE_HISTORY);
     }
 
     /// The tool pose at `tick`, if it is still remembered.
@@ -148,6 +145,16 @@ pub enum Progress {
     Done(PrimitiveOutcome),
 }
 
+/// A pose off the bus as an isometry (the quaternion normalised; a zero one gives NaN, which
+/// the caller's finiteness check refuses).
+pub fn isometry(p: &Pose) -> Isometry3<f64> {
+    let [w, x, y, z] = p.rotation;
+    Isometry3::from_parts(
+        Translation3::from(p.position),
+        UnitQuaternion::from_quaternion(Quaternion::new(w, x, y, z)),
+    )
+}
+
 /// Unit z axis of a pose (the tool axis of a tool pose, the bolt axis of a bolt pose).
 pub fn z_axis(pose: &Isometry3<f64>) -> Vector3<f64> {
     pose.rotation * Vector3::z()
@@ -188,5 +195,57 @@ impl Dwell {
     /// Starts counting afresh.
     pub fn reset(&mut self) {
         self.ticks = 0;
+    }
+
+    /// Feeds this tick's "the motion is over and the tool rests on its `target`" (per
+    /// `rest`); true once it has held for `rest.ticks` in a row.
+    pub fn at_rest(
+        &mut self,
+        rest: &Rest,
+        motion: &motion::Motion,
+        target: &TaskTarget,
+        t: &Tick,
+    ) -> bool {
+        let error = (target.pose.translation.vector - t.position()).norm();
+        let still = motion.finished(t.tick) && error < rest.error_m && t.speed() < rest.speed_m_s;
+        self.hold(still, rest.ticks)
+    }
+}
+
+/// When a tool at the end of its motion counts as at rest.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Rest {
+    /// Largest distance from the target, m.
+    pub error_m: f64,
+    /// Largest speed, m/s.
+    pub speed_m_s: f64,
+    /// Ticks in a row both must hold.
+    pub ticks: u32,
+}
+
+/// Ramps a spindle torque down to zero at the end of a primitive: the wrist carries the
+/// spindle's reaction, and letting go of it at once would snap the tool's roll.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Release {
+    from: f64,
+    over_s: f64,
+    ticks: u32,
+}
+
+impl Release {
+    /// Starts releasing `from` Nm over `over_s` seconds.
+    pub fn start(&mut self, from: f64, over_s: f64) {
+        *self = Self {
+            from,
+            over_s,
+            ticks: 0,
+        };
+    }
+
+    /// One tick of `dt` s: the torque to command now, and whether the release is over.
+    pub fn step(&mut self, dt: f64) -> (f64, bool) {
+        self.ticks += 1;
+        let left = 1.0 - f64::from(self.ticks) * dt / self.over_s;
+        (self.from * left.max(0.0), left <= 0.0)
     }
 }

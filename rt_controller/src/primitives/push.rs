@@ -19,7 +19,7 @@ use shared_types::primitive_params::PushParams;
 use shared_types::{ObstacleEstimate, PrimitiveOutcome};
 
 use super::motion::{MAX_WAYPOINTS, Motion};
-use super::{Action, Dwell, Progress, Tick, pose_above, z_axis};
+use super::{Action, Dwell, Progress, Rest, Tick, pose_above, z_axis};
 use crate::impedance::TaskTarget;
 use crate::trajectory::MotionLimits;
 
@@ -32,10 +32,12 @@ const DESCENT_MARGIN: f64 = 0.005;
 const CARRY_MARGIN: f64 = 0.015;
 /// Height of the socket mouth above the head top when sweeping something off the head, m.
 const OVER_HEAD: f64 = 0.003;
-/// Rest check before a look, as for Mate.
-const REST_ERROR: f64 = 0.0005;
-const REST_SPEED: f64 = 0.003;
-const SETTLE_TICKS: u32 = 60;
+/// When the tool is at rest for a look after a sweep.
+const REST: Rest = Rest {
+    error_m: 0.0005,
+    speed_m_s: 0.003,
+    ticks: 60,
+};
 
 fn limits() -> MotionLimits {
     MotionLimits {
@@ -182,9 +184,7 @@ impl Push {
         let action = Action::hold(target);
         let fraction = (self.sweeps as f64 / p.max_sweeps).min(0.9);
         if self.phase == 1 {
-            let error = (target.pose.translation.vector - t.position()).norm();
-            let rest = self.motion.finished(t.tick) && error < REST_ERROR && t.speed() < REST_SPEED;
-            if self.settled.hold(rest, SETTLE_TICKS) {
+            if self.settled.at_rest(&REST, &self.motion, &target, t) {
                 self.phase = 0;
                 self.look_after = t.tick;
             }

@@ -20,11 +20,10 @@ use super::disassemble::Disassemble;
 use super::insert::Insert;
 use super::mate::Mate;
 use super::push::Push;
-use super::{Action, Progress, Tick};
+use super::{Action, Progress, Tick, isometry};
 use crate::impedance::{CartesianImpedance, ImpedanceGains, TaskTarget};
 use crate::model::{JointVector, LinkPoses, RobotModel};
 use crate::safety::SpindleDuty;
-use shared_types::Pose;
 
 /// Ticks between feedback messages of the running goal.
 pub const FEEDBACK_EVERY: u64 = 10;
@@ -61,15 +60,9 @@ pub struct PrimitiveRunner {
     insert: Insert,
     disassemble: Disassemble,
     active: Option<Active>,
-    hold: Option<Action>,
     law: CartesianImpedance,
+    /// The action of the last tick; between goals it is repeated (the pose being held).
     last: Option<Action>,
-}
-
-fn bolt_pose(p: &Pose) -> nalgebra::Isometry3<f64> {
-    let [w, x, y, z] = p.rotation;
-    let q = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(w, x, y, z));
-    nalgebra::Isometry3::from_parts(nalgebra::Translation3::from(p.position), q)
 }
 
 fn result(a: &Active, tick: u64, outcome: PrimitiveOutcome) -> PrimitiveResult {
@@ -97,7 +90,6 @@ impl PrimitiveRunner {
             insert: Insert::default(),
             disassemble: Disassemble::default(),
             active: None,
-            hold: None,
             law: CartesianImpedance::new(ImpedanceGains::default(), posture),
             last: None,
         }
@@ -113,14 +105,9 @@ impl PrimitiveRunner {
         self.active.map(|a| (a.kind, a.goal_id))
     }
 
-    /// The Mate controller (its last residual is worth reporting).
-    pub fn mate(&self) -> &Mate {
-        &self.mate
-    }
-
     fn begin(&mut self, goal: &PrimitiveGoal, t: &Tick) -> Result<PrimitiveKind, GoalError> {
         let kind = goal.kind().map_err(|_| GoalError::Kind)?;
-        let bolt = bolt_pose(&goal.target);
+        let bolt = isometry(&goal.target);
         // Primitives start from the pose being held, not the measured one: the held target's
         // orientation carries the steady-state error that holds the tool against gravity.
         let from = self.last.map_or(t.tool, |a| a.target.pose);
@@ -158,7 +145,7 @@ impl PrimitiveRunner {
     /// where it is.
     pub fn abort(&mut self, t: &Tick, outcome: PrimitiveOutcome) -> Option<PrimitiveResult> {
         let a = self.active.take()?;
-        self.hold = Some(Action::hold(TaskTarget::hold(t.tool)));
+        self.last = Some(Action::hold(TaskTarget::hold(t.tool)));
         self.law.reset_integral();
         Some(result(&a, t.tick, outcome))
     }
@@ -227,7 +214,7 @@ impl PrimitiveRunner {
                     Progress::Done(outcome) => {
                         results[1] = Some(result(&a, t.tick, outcome));
                         self.active = None;
-                        let held = if outcome == PrimitiveOutcome::Succeeded {
+                        if outcome == PrimitiveOutcome::Succeeded {
                             let mut h = action;
                             h.target.velocity = nalgebra::Vector6::zeros();
                             h.spindle_mode = SpindleMode::Off;
@@ -237,9 +224,7 @@ impl PrimitiveRunner {
                         } else {
                             self.law.reset_integral();
                             Action::hold(TaskTarget::hold(t.tool))
-                        };
-                        self.hold = Some(held);
-                        held
+                        }
                     }
                     Progress::Running { fraction, phase } => {
                         self.active = Some(a);
@@ -263,9 +248,9 @@ impl PrimitiveRunner {
                     }
                 }
             }
-            None => *self
-                .hold
-                .get_or_insert_with(|| Action::hold(TaskTarget::hold(t.tool))),
+            None => self
+                .last
+                .unwrap_or_else(|| Action::hold(TaskTarget::hold(t.tool))),
         };
         self.law.gains = action.gains;
         let tau = self.law.torques(model, poses, q, qd, &action.target, t.dt);

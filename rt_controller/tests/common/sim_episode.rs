@@ -4,9 +4,10 @@
 
 use std::path::Path;
 
-use nalgebra::{Isometry3, Point3, Quaternion, Translation3, UnitQuaternion};
+use nalgebra::{Isometry3, Point3};
 use rt_controller::controller::Controller;
 use rt_controller::model::RobotModel;
+use rt_controller::primitives::isometry;
 use rt_controller::safety::SpindleDuty;
 use shared_types::{
     Header, MAX_OBSTACLES, ObstacleEstimate, Pose, PredicateBelief, PrimitiveGoal, PrimitiveKind,
@@ -16,14 +17,6 @@ use sim::{Scenario, World};
 
 /// Camera period in ticks (30 Hz).
 pub const CAMERA_TICKS: u64 = 33;
-
-pub fn iso(p: &Pose) -> Isometry3<f64> {
-    let [w, x, y, z] = p.rotation;
-    Isometry3::from_parts(
-        Translation3::from(p.position),
-        UnitQuaternion::from_quaternion(Quaternion::new(w, x, y, z)),
-    )
-}
 
 pub struct SimEpisode {
     pub world: World,
@@ -132,7 +125,7 @@ impl SimEpisode {
                 if n == MAX_OBSTACLES {
                     break;
                 }
-                let pose = iso(&o.pose);
+                let pose = isometry(&o.pose);
                 let c = tool.inverse_transform_point(&Point3::from(pose.translation.vector));
                 // A conservative box: the footprint radius across, the rest height along.
                 let r = spec.footprint_radius();
