@@ -10,41 +10,54 @@ use services::{EpisodeFollower, LatencyHistogram, topics};
 use shared_types::{DepthFrame, PredicateBelief};
 
 use crate::depth_stats::{MIN_VALID_FRACTION, belief_without_model};
-use crate::geometric_predicates::PredicateGeometry;
 use crate::geometry::{FrameError, WristGeometry};
+use crate::neural::{ModelError, NeuralPredicates};
 
 const WAIT_SLICE: Duration = Duration::from_millis(50);
 
 /// What one wrist frame gave.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug)]
 pub struct FrameBelief {
     /// The belief to publish.
     pub belief: PredicateBelief,
     /// Why the frame's geometry could not be read, if it could not (the belief then has
     /// `NO_BOLT` and no obstacles).
-    pub refused: Option<FrameError>,
+    pub geometry_refused: Option<FrameError>,
+    /// Why the nets gave no answer, if they did not (the predicates are then the
+    /// uninformed prior, with `NO_MODEL` and `LOW_CONFIDENCE`).
+    pub nets_refused: Option<ModelError>,
 }
 
 /// The belief about one wrist frame: the bolt offset, its uncertainty and the obstacles from
-/// `geometry` (`NO_BOLT` cleared when the head is found), the frame's valid-pixel fraction,
-/// and, no classifier being loaded yet (`NO_MODEL`), the predicates' geometric probabilities
-/// (`GEOMETRIC_PREDICATES`; the uninformed prior when the frame cannot be read).
-/// Allocates nothing.
-pub fn belief_for_frame(frame: &DepthFrame, geometry: &mut WristGeometry) -> FrameBelief {
+/// `geometry` (`NO_BOLT` cleared when the head is found), the neural predicates from `nets`
+/// on the frame's pillar grid, and the frame's valid-pixel fraction. A frame with too few
+/// valid pixels, or without the pack top in view, is not shown to the nets: its predicates
+/// stay the uninformed prior, with `LOW_CONFIDENCE`.
+pub fn belief_for_frame(
+    frame: &DepthFrame,
+    geometry: &mut WristGeometry,
+    nets: &mut NeuralPredicates,
+) -> FrameBelief {
     let mut belief = belief_without_model(frame);
-    match geometry.estimate(frame) {
+    let geometry_refused = match geometry.estimate(frame) {
         Ok(scene) => {
             scene.write_into(&mut belief);
-            crate::geometric_predicates::apply(&mut belief, &PredicateGeometry::default());
-            FrameBelief {
-                belief,
-                refused: None,
-            }
+            None
         }
-        Err(e) => FrameBelief {
-            belief,
-            refused: Some(e),
-        },
+        Err(e) => Some(e),
+    };
+    let mut nets_refused = None;
+    if geometry_refused.is_none()
+        && belief.valid_fraction >= MIN_VALID_FRACTION
+        && let Err(e) = nets.apply(frame.header.tick, geometry, &mut belief)
+    {
+        belief.flags |= shared_types::belief_flags::LOW_CONFIDENCE;
+        nets_refused = Some(e);
+    }
+    FrameBelief {
+        belief,
+        geometry_refused,
+        nets_refused,
     }
 }
 
@@ -52,6 +65,7 @@ pub fn belief_for_frame(frame: &DepthFrame, geometry: &mut WristGeometry) -> Fra
 pub fn run(
     ctx: &mut ProcessContext,
     geometry: &mut WristGeometry,
+    nets: &mut NeuralPredicates,
     peer_timeout: Duration,
     startup: Duration,
 ) -> Result<(), BodyError> {
@@ -72,6 +86,7 @@ pub fn run(
     let mut bolt_frames = 0u64;
     let mut obstacle_frames = 0u64;
     let mut refused_frames = 0u64;
+    let mut nets_refused = 0u64;
     // The exact bits of every belief: equal hashes, equal perception of equal runs.
     let mut belief_hash = services::metrics::StreamHash::default();
 
@@ -85,7 +100,7 @@ pub fn run(
         let got = wrist_rx.recv_timeout_with(WAIT_SLICE, |frame| {
             let hop = since_ns(frame.header.stamp_ns);
             let t0 = monotonic_ns();
-            let out = belief_for_frame(frame, geometry);
+            let out = belief_for_frame(frame, geometry, nets);
             (hop, since_ns(t0), out)
         });
         match got {
@@ -104,10 +119,16 @@ pub fn run(
                 if belief.num_obstacles > 0 {
                     obstacle_frames += 1;
                 }
-                if let Some(e) = out.refused {
+                if let Some(e) = out.geometry_refused {
                     refused_frames += 1;
                     if refused_frames == 1 {
                         tracing::warn!("wrist frame of tick {} refused: {e}", belief.header.tick);
+                    }
+                }
+                if let Some(e) = out.nets_refused {
+                    nets_refused += 1;
+                    if nets_refused == 1 {
+                        tracing::warn!("neural predicates refused a frame: {e}");
                     }
                 }
                 belief_hash.add_u64(belief.header.tick);
@@ -146,6 +167,7 @@ pub fn run(
     r.count("bolt_frames", bolt_frames);
     r.count("obstacle_frames", obstacle_frames);
     r.count("refused_frames", refused_frames);
+    r.count("nets_refused_frames", nets_refused);
     r.count("belief_hash", belief_hash.value());
     r.latency = vec![frame_hop.summary(), compute.summary()];
     result

@@ -1,12 +1,19 @@
 //! The perception process: a `PredicateBelief` for every wrist depth frame.
 //!
 //! [`geometry`] turns the wrist depth image into the bolt head's offset from the tool axis
-//! and the obstacles around it, by plain image processing; [`frame_loop`] puts them into the
-//! belief of every frame. The neural predicates (`target_aim`, `target_clear`) plug in there
-//! too; until a model is loaded they are [`geometric_predicates`]: probabilities from that
-//! geometry and its uncertainty, flagged as such.
+//! and the obstacles around it, by plain image processing, for the primitives. [`neural`]
+//! runs the neural predicates `target_aim` and `target_clear`, two small CNNs (tract-onnx;
+//! trained by `perception/training/`) on the same image re-projected around the tool axis
+//! ([`pillars`]). [`frame_loop`] puts both into the
+//! belief of every frame. [`geometric_predicates`] gives the predicates from that geometry
+//! instead, the baseline `perception eval` ([`eval`]) scores the nets against.
 
+pub mod bench;
+pub mod dataset;
 pub mod depth_stats;
+pub mod eval;
 pub mod frame_loop;
 pub mod geometric_predicates;
 pub mod geometry;
+pub mod neural;
+pub mod pillars;

@@ -6,7 +6,8 @@
 use std::path::{Path, PathBuf};
 
 use glamx::{DPose3, DQuat, DVec3};
-use perception::geometry::{CameraMount, FrameError, GeometryConfig, SceneEstimate, WristGeometry};
+use perception::geometry::{FrameError, SceneEstimate, WristGeometry};
+use perception::neural::NeuralPredicates;
 use shared_types::{CameraId, DepthFrame, ObstacleEstimate, PredicateBelief, belief_flags};
 use sim::noise::NoiseSpec;
 use sim::obstacles::ObstacleKind;
@@ -28,14 +29,18 @@ fn scenario(name: &str, noisy: bool) -> Scenario {
     s
 }
 
+/// The committed neural predicates.
+fn nets() -> NeuralPredicates {
+    NeuralPredicates::load(&root().join("perception/models")).unwrap()
+}
+
 fn estimator() -> WristGeometry {
-    let mount = CameraMount::from_urdf(
+    WristGeometry::from_urdf(
         &root().join("sim/assets/xmate7.urdf"),
         "wrist_camera",
         "tool_tip",
     )
-    .unwrap();
-    WristGeometry::new(mount, GeometryConfig::default())
+    .unwrap()
 }
 
 /// Puts the socket tip `hover` above the target head and `offset` beside it (world x, y),
@@ -319,18 +324,19 @@ fn a_found_head_goes_into_the_belief_of_the_frame() {
     let mut frame = render(&mut w);
     frame.header.tick = 4242;
     let mut est = estimator();
-    let out = perception::frame_loop::belief_for_frame(&frame, &mut est);
-    assert_eq!(out.refused, None);
+    let out = perception::frame_loop::belief_for_frame(&frame, &mut est, &mut nets());
+    assert_eq!(out.geometry_refused, None);
+    assert!(out.nets_refused.is_none(), "{:?}", out.nets_refused);
     let belief = out.belief;
     assert_eq!(belief.header.tick, 4242);
     assert!(belief.valid_fraction > 0.95, "{}", belief.valid_fraction);
-    // No classifier yet: the predicates come from the geometry, flagged. The tool is 4 mm
-    // off the head (not aimed) and nothing is near it (clear).
-    assert!(belief.target_aim[0] < 0.01, "{:?}", belief.target_aim);
-    assert!(belief.target_clear[0] > 0.99, "{:?}", belief.target_clear);
+    // The predicates come from the nets: the tool is 4 mm off the head (not aimed) and
+    // nothing is near it (clear).
+    assert!(belief.target_aim[0] < 0.05, "{:?}", belief.target_aim);
+    assert!(belief.target_clear[0] > 0.95, "{:?}", belief.target_clear);
     assert_eq!(belief.flags & belief_flags::NO_BOLT, 0);
-    assert_ne!(belief.flags & belief_flags::NO_MODEL, 0);
-    assert_ne!(belief.flags & belief_flags::GEOMETRIC_PREDICATES, 0);
+    assert_eq!(belief.flags & belief_flags::NO_MODEL, 0);
+    assert_eq!(belief.flags & belief_flags::GEOMETRIC_PREDICATES, 0);
     let truth = true_offset(&w);
     assert!((v(belief.bolt_offset) - truth).length() < 0.3e-3);
     assert!(belief.bolt_offset_std.iter().all(|s| *s > 0.0 && *s < 1e-3));
@@ -368,13 +374,20 @@ fn frames_that_are_not_usable_are_refused_without_a_panic() {
     let scene = est.estimate(&f).unwrap();
     assert!(scene.plane.is_none() && scene.head.is_none());
     // In the belief: no bolt, low confidence, and a refused frame says why.
-    let out = perception::frame_loop::belief_for_frame(&f, &mut est);
+    // The nets are not asked: the predicates stay the uninformed prior.
+    let mut nets = nets();
+    let out = perception::frame_loop::belief_for_frame(&f, &mut est, &mut nets);
     assert_ne!(out.belief.flags & belief_flags::NO_BOLT, 0);
     assert_ne!(out.belief.flags & belief_flags::LOW_CONFIDENCE, 0);
+    assert_eq!(out.belief.target_aim, [0.5, 0.5]);
+    assert_eq!(out.belief.target_clear, [0.5, 0.5]);
     let mut corrupt = good.clone();
     corrupt.height = 0;
-    let out = perception::frame_loop::belief_for_frame(&corrupt, &mut est);
-    assert!(matches!(out.refused, Some(FrameError::BadSize { .. })));
+    let out = perception::frame_loop::belief_for_frame(&corrupt, &mut est, &mut nets);
+    assert!(matches!(
+        out.geometry_refused,
+        Some(FrameError::BadSize { .. })
+    ));
     assert_ne!(out.belief.flags & belief_flags::NO_BOLT, 0);
     // And the good frame still gives its head afterwards.
     assert!(est.estimate(&good).unwrap().head.is_some());

@@ -24,7 +24,9 @@ wire_enum! {
 
 /// Pinhole intrinsics, pixels. The optical axis is +z of the camera frame, x right, y down.
 #[repr(C)]
-#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, serde::Serialize)]
+#[derive(
+    Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, serde::Serialize, serde::Deserialize,
+)]
 #[type_name("disasm/CameraIntrinsics/v1")]
 pub struct CameraIntrinsics {
     /// Focal length along x.
@@ -39,7 +41,7 @@ pub struct CameraIntrinsics {
 
 /// A rigid transform: translation (m) and unit quaternion `[w, x, y, z]`.
 #[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, serde::Serialize, serde::Deserialize)]
 #[type_name("disasm/Pose/v1")]
 pub struct Pose {
     /// Translation, m.

@@ -18,6 +18,7 @@
 mod belief;
 mod camera;
 mod control;
+pub mod dataset;
 mod header;
 mod primitive;
 pub mod primitive_params;

@@ -43,7 +43,8 @@ use std::path::{Path, PathBuf};
 
 use glamx::{DPose3, DQuat, DVec3};
 use serde::Serialize;
-use shared_types::{CameraId, CameraIntrinsics, DepthFrame, JointCommand, NUM_JOINTS};
+use shared_types::dataset::DatasetMeta;
+use shared_types::{CameraId, DepthFrame, JointCommand, NUM_JOINTS};
 
 use crate::nutrunner::NutrunnerSpec;
 use crate::obstacles::{ObstacleKind, ObstacleSpec, default_block};
@@ -157,41 +158,8 @@ pub struct SampleLabel {
     pub obstacles: Vec<ObstacleLabel>,
     /// Camera to world at the exposure (position m, quaternion w x y z), as in the frame.
     pub camera_pose: shared_types::Pose,
-}
-
-/// `meta.json`.
-#[derive(Debug, Clone, Serialize)]
-pub struct DatasetMeta {
-    /// [`FORMAT_VERSION`].
-    pub format_version: u32,
-    /// The scenario file.
-    pub scenario: String,
-    /// Seed of the set.
-    pub seed: u64,
-    /// Samples.
-    pub n: usize,
-    /// Image width, pixels.
-    pub width: u32,
-    /// Image height, pixels.
-    pub height: u32,
-    /// Pinhole intrinsics of the images, pixels.
-    pub intrinsics: CameraIntrinsics,
-    /// `target_aim` threshold: the engagement tolerance, mm.
-    pub engagement_tolerance_mm: f64,
-    /// `target_clear` zone radius around the bolt axis, mm.
-    pub clearance_zone_radius_mm: f64,
-    /// Hover height range, mm.
-    pub hover_mm: [f64; 2],
-    /// Depth noise of the images (the scenario's).
-    pub depth_std_m: f64,
-    /// See `depth_std_m`.
-    pub depth_std_per_m2: f64,
-    /// See `depth_std_m`.
-    pub dropout: f64,
-    /// Samples with `target_aim` true.
-    pub aim_true: usize,
-    /// Samples with `target_clear` true.
-    pub clear_true: usize,
+    /// Camera to tool frame (the mount; the same for every sample of an arm).
+    pub camera_in_tool: shared_types::Pose,
 }
 
 /// What a run wrote.
@@ -449,7 +417,27 @@ pub fn make_sample(
         target_clear: labels.iter().all(|o| o.gap_mm > 0.0),
         obstacles: labels,
         camera_pose: frame.camera_pose,
+        camera_in_tool: relative_pose(&tip, &frame.camera_pose),
     })
+}
+
+/// `pose` (to world) relative to `frame` (to world).
+fn relative_pose(frame: &DPose3, pose: &shared_types::Pose) -> shared_types::Pose {
+    let [w, x, y, z] = pose.rotation;
+    let p = DPose3::from_parts(
+        DVec3::from_array(pose.position),
+        DQuat::from_xyzw(x, y, z, w),
+    );
+    let rel = frame.inverse() * p;
+    shared_types::Pose {
+        position: rel.translation.to_array(),
+        rotation: [
+            rel.rotation.w,
+            rel.rotation.x,
+            rel.rotation.y,
+            rel.rotation.z,
+        ],
+    }
 }
 
 /// Writes `data` (row-major, `height` x `width`) as a NumPy 1.0 `.npy` file of

@@ -27,6 +27,8 @@ pub mod hex_fit;
 pub mod mount;
 pub mod plane;
 
+use std::path::Path;
+
 use nalgebra::{Matrix2, Point3, UnitQuaternion, Vector2, Vector3};
 use shared_types::{
     CameraId, DepthFrame, MAX_OBSTACLES, ObstacleEstimate, PredicateBelief, belief_flags,
@@ -318,9 +320,32 @@ impl WristGeometry {
         &self.mount
     }
 
+    /// An estimator with the default settings for the camera link `camera` on the tool link
+    /// `tool` of the URDF at `urdf`.
+    pub fn from_urdf(urdf: &Path, camera: &str, tool: &str) -> Result<Self, MountError> {
+        Ok(Self::new(
+            CameraMount::from_urdf(urdf, camera, tool)?,
+            GeometryConfig::default(),
+        ))
+    }
+
     /// The settings.
     pub fn config(&self) -> &GeometryConfig {
         &self.config
+    }
+
+    /// The scene points of the last [`WristGeometry::estimate`] that found the pack top:
+    /// each pixel's point in the tool frame (m) and its height above the pack top (m).
+    /// Empty when the last estimate found no pack top (or failed).
+    pub fn scene_points(&self) -> impl Iterator<Item = ([f32; 3], f32)> + '_ {
+        let n = if self.result.plane.is_some() {
+            self.scene.len()
+        } else {
+            0
+        };
+        self.scene[..n]
+            .iter()
+            .map(|&i| (self.points[i as usize], self.heights[i as usize]))
     }
 
     /// The hexagon fit ([`fit_hex`]) to the side-face pixels around the top-face centroid
@@ -404,6 +429,9 @@ impl WristGeometry {
 
     /// Analyses one wrist frame. Allocates nothing.
     pub fn estimate(&mut self, frame: &DepthFrame) -> Result<&SceneEstimate, FrameError> {
+        // Nothing of an earlier frame survives a refused one.
+        self.result = SceneEstimate::EMPTY;
+        self.scene.clear();
         if frame.camera() != Ok(CameraId::Wrist) {
             return Err(FrameError::NotWrist);
         }
@@ -437,8 +465,6 @@ impl WristGeometry {
         let up = cam.rotation * (camera_to_base.inverse() * Vector3::z());
 
         // 1. Points.
-        self.result = SceneEstimate::EMPTY;
-        self.scene.clear();
         for (i, &d) in depth.iter().enumerate() {
             let (u, v) = ((i % width) as f64, (i / width) as f64);
             let dir = cam.rotation * Vector3::new((u - k.cx) / k.fx, (v - k.cy) / k.fy, 1.0);
