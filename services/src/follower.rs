@@ -11,6 +11,11 @@ use crate::shutdown::ShutdownFlag;
 use crate::topics;
 use crate::watchdog::{PeerLost, PeerWatch};
 
+/// The node name of the robot side, whichever process it is (the simulator, the model
+/// driver, a hardware driver): every process that follows its clock watches this node, so
+/// none of them needs to know which robot side it follows.
+pub const ROBOT_SIDE_NODE: &str = "robot";
+
 /// Why a follower stopped waiting.
 #[derive(Debug, thiserror::Error)]
 pub enum FollowError {
@@ -22,7 +27,8 @@ pub enum FollowError {
     Recv(#[from] RecvError),
 }
 
-/// Follows the episode announced on `sim/control` and watches the robot side (`sim`).
+/// Follows the episode announced on `sim/control` and watches the robot side (node
+/// [`ROBOT_SIDE_NODE`]).
 pub struct EpisodeFollower {
     control_rx: Receiver<SimControl>,
     watch: PeerWatch,
@@ -39,7 +45,12 @@ impl EpisodeFollower {
     ) -> Result<Self, OpenError> {
         Ok(Self {
             control_rx: participant.receiver(&topics::SIM_CONTROL)?,
-            watch: PeerWatch::new("sim", participant.instance(), peer_timeout, startup),
+            watch: PeerWatch::new(
+                ROBOT_SIDE_NODE,
+                participant.instance(),
+                peer_timeout,
+                startup,
+            ),
             stop: stop.clone(),
         })
     }

@@ -26,7 +26,7 @@ pub mod watchdog;
 
 pub use bus::{ConnectError, OpenError, Receiver, RecvError, SendError, Sender, TypeInfo};
 pub use cli::ProcessArgs;
-pub use follower::{EpisodeFollower, FollowError};
+pub use follower::{EpisodeFollower, FollowError, ROBOT_SIDE_NODE};
 pub use instance::{Instance, InstanceNameError};
 pub use lockstep::{LockstepError, ReadinessCheck, await_tick, wait_until_ready};
 pub use metrics::{LatencyHistogram, LatencySummary, ProcessReport};

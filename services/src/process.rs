@@ -30,6 +30,18 @@ pub fn run(
     args: &ProcessArgs,
     body: impl FnOnce(&mut ProcessContext) -> Result<(), BodyError>,
 ) -> ExitCode {
+    run_as(name, name, args, body)
+}
+
+/// [`run`] with a node name of its own: the robot side runs as process `name` (its logs
+/// and report) on node [`crate::ROBOT_SIDE_NODE`], whose liveness the followers watch
+/// whichever robot side it is.
+pub fn run_as(
+    name: &'static str,
+    node: &str,
+    args: &ProcessArgs,
+    body: impl FnOnce(&mut ProcessContext) -> Result<(), BodyError>,
+) -> ExitCode {
     crate::logging::init();
     let instance = match args.instance() {
         Ok(i) => i,
@@ -46,7 +58,7 @@ pub fn run(
             return ExitCode::FAILURE;
         }
     };
-    let participant = match Participant::new(&instance, name) {
+    let participant = match Participant::new(&instance, node) {
         Ok(p) => p,
         Err(e) => {
             tracing::error!("{name}: {e}");

@@ -2,12 +2,11 @@
 //! `sim dataset`, labelled wrist images for the neural predicates.
 
 use std::process::ExitCode;
-use std::time::Duration;
 
 use clap::{Parser, Subcommand};
+use robot_side::EpisodeArgs;
 use services::ProcessArgs;
 use sim::scenario::scenario_path;
-use sim::server::{EpisodeConfig, KNOWN_PEERS};
 use sim::{Scenario, World};
 
 /// The simulator: publishes robot state every tick and depth frames at the scenario's camera
@@ -73,9 +72,6 @@ struct RunArgs {
     /// Scenario: a shipped one (accurate, inaccurate, obstacle, pack) or a TOML file.
     #[arg(long, default_value = "obstacle")]
     scenario: String,
-    /// Sim time to run, seconds (default: the scenario's).
-    #[arg(long)]
-    duration_s: Option<f64>,
     /// The arm's URDF, instead of the scenario's `[arm] urdf` (any 7-DOF arm; meshes fall
     /// back to their bounding shapes). The controller must be given the same file.
     #[arg(long)]
@@ -83,16 +79,9 @@ struct RunArgs {
     /// Seed of the episode: with the scenario it fixes everything.
     #[arg(long, default_value_t = 0)]
     seed: u64,
-    /// Peers to wait for, comma-separated (rt_controller, perception, planner).
-    #[arg(
-        long,
-        value_delimiter = ',',
-        default_value = "rt_controller,perception,planner"
-    )]
-    peers: Vec<String>,
-    /// Longest wait for all peers before tick 0, ms.
-    #[arg(long, default_value_t = 10_000)]
-    startup_timeout_ms: u64,
+    /// Length (default: the scenario's), peers, start-up bound.
+    #[command(flatten)]
+    episode: EpisodeArgs,
     /// Pace the robot side to the wall clock at 1 kHz and never wait for peers: a late
     /// command is missed (the last one held), and 20 missed ticks in a row brake the arm.
     #[arg(long)]
@@ -165,19 +154,6 @@ fn run_dataset(args: &DatasetArgs) -> ExitCode {
 }
 
 fn run_process(cli: RunArgs) -> ExitCode {
-    let mut peers = Vec::new();
-    for name in &cli.peers {
-        match KNOWN_PEERS.iter().find(|k| **k == name.as_str()) {
-            Some(k) => peers.push(*k),
-            None => {
-                eprintln!(
-                    "sim: unknown peer '{name}' in --peers (known: {})",
-                    KNOWN_PEERS.join(", ")
-                );
-                return ExitCode::from(2);
-            }
-        }
-    }
     let mut scenario = match Scenario::from_file(&scenario_path(&cli.scenario)) {
         Ok(s) => s,
         Err(e) => {
@@ -189,21 +165,20 @@ fn run_process(cli: RunArgs) -> ExitCode {
         // Relative to where the command runs, like any path on a command line.
         scenario.arm.urdf = std::path::absolute(urdf).unwrap_or_else(|_| urdf.clone());
     }
-    let duration_s = cli.duration_s.unwrap_or(scenario.episode.duration_s);
-    if !(duration_s.is_finite() && duration_s > 0.0) {
-        eprintln!("sim: --duration-s must be a positive number of seconds, got {duration_s}");
-        return ExitCode::from(2);
-    }
-    let cfg = EpisodeConfig {
-        ticks: (duration_s * 1000.0).round() as u64,
-        camera_period_ticks: scenario.camera_period_ticks(),
-        seed: cli.seed,
-        peers,
-        peer_timeout: cli.common.peer_timeout(),
-        startup_timeout: Duration::from_millis(cli.startup_timeout_ms),
+    let cfg = match cli.episode.config(
+        scenario.episode.duration_s,
+        scenario.camera_period_ticks(),
+        cli.seed,
+        cli.common.peer_timeout(),
+    ) {
+        Ok(cfg) => cfg,
+        Err(e) => {
+            eprintln!("sim: {e}");
+            return ExitCode::from(2);
+        }
     };
     let realtime = cli.realtime;
-    services::process::run("sim", &cli.common, |ctx| {
+    services::process::run_as("sim", services::ROBOT_SIDE_NODE, &cli.common, |ctx| {
         tracing::info!(scenario = %cli.scenario, seed = cfg.seed, realtime, "episode");
         let mut world = World::from_scenario(&scenario, cfg.seed)?;
         if realtime {

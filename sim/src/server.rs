@@ -14,61 +14,28 @@
 
 use std::time::{Duration, Instant};
 
+use robot_side::EpisodeConfig;
+use robot_side::ports::{RobotSidePorts, frame_buffers};
 use services::clock::{monotonic_ns, since_ns};
-use services::lockstep::{LockstepError, ReadinessCheck, await_tick, wait_until_ready};
+use services::lockstep::{LockstepError, await_tick};
 use services::metrics::StreamHash;
 use services::process::{BodyError, ProcessContext};
-use services::{LatencyHistogram, OpenError, Receiver, Sender, topics};
+use services::{LatencyHistogram, OpenError, ProcessReport, Receiver, Sender, topics};
 use shared_types::{
-    CameraId, DepthFrame, GroundTruthSample, Header, JointCommand, PlanState, PlannerStatus,
-    PredicateBelief, PrimitiveGoal, PrimitiveResult, RobotState, SimControl, SimControlKind,
-    TaskSpec,
+    CameraId, GroundTruthSample, PlanState, PlannerStatus, PrimitiveGoal, PrimitiveResult,
+    RobotState, SimControlKind,
 };
 
 use crate::world::World;
 
-/// The peers a lock-step episode can wait for.
-pub const KNOWN_PEERS: [&str; 3] = ["rt_controller", "perception", "planner"];
-
-/// What one episode is: its length, its camera rate, whom to wait for.
-#[derive(Debug, Clone)]
-pub struct EpisodeConfig {
-    /// Ticks to step (1 tick = 1 ms of sim time).
-    pub ticks: u64,
-    /// A camera frame every this many ticks (33 = 30 Hz).
-    pub camera_period_ticks: u64,
-    /// Seed of the episode, announced with `EpisodeEnd`.
-    pub seed: u64,
-    /// Peers that must be up before tick 0 (a subset of [`KNOWN_PEERS`]).
-    pub peers: Vec<&'static str>,
-    /// Bound on each wait for a peer's answer.
-    pub peer_timeout: Duration,
-    /// Bound on the wait for peers before tick 0.
-    pub startup_timeout: Duration,
-}
-
-/// The simulator's ports on the bus, opened once per episode.
+/// The simulator's ports on the bus: the robot side's, and what only a simulator has.
 pub struct SimPorts {
-    /// `robot/state`, every tick.
-    pub state_tx: Sender<RobotState>,
-    /// `robot/command`, the controller's answers.
-    pub cmd_rx: Receiver<JointCommand>,
-    /// `camera/wrist`.
-    pub wrist_tx: Sender<DepthFrame>,
-    /// `camera/global`.
-    pub global_tx: Sender<DepthFrame>,
-    /// `perception/belief`.
-    pub belief_rx: Receiver<PredicateBelief>,
-    /// `sim/control`, the end of the episode.
-    pub control_tx: Sender<SimControl>,
+    /// Every port a robot side has.
+    pub robot: RobotSidePorts,
     /// `truth/state`, ground truth at camera ticks (evaluation only).
     pub truth_tx: Sender<GroundTruthSample>,
-    /// `task/spec`, the task, once at the start.
-    pub task_tx: Sender<TaskSpec>,
-    /// `primitive/result`, the controller's results (the barrier's trigger).
+    /// `primitive/result`, the controller's results (the lock-step barrier's trigger).
     pub result_rx: Receiver<PrimitiveResult>,
-    /// `primitive/goal`, the planner's answers (the controller executes them).
-    pub goal_rx: Receiver<PrimitiveGoal>,
     /// `planner/status`, the planner's last answer.
     pub status_rx: Receiver<PlannerStatus>,
 }
@@ -78,84 +45,25 @@ impl SimPorts {
     pub fn open(ctx: &ProcessContext) -> Result<Self, OpenError> {
         let p = &ctx.participant;
         Ok(Self {
-            state_tx: p.sender(&topics::ROBOT_STATE)?,
-            cmd_rx: p.receiver(&topics::ROBOT_COMMAND)?,
-            wrist_tx: p.sender(&topics::CAMERA_WRIST)?,
-            global_tx: p.sender(&topics::CAMERA_GLOBAL)?,
-            belief_rx: p.receiver(&topics::BELIEF)?,
-            control_tx: p.sender(&topics::SIM_CONTROL)?,
+            robot: RobotSidePorts::open(p)?,
             truth_tx: p.sender(&topics::TRUTH_STATE)?,
-            task_tx: p.sender(&topics::TASK)?,
             result_rx: p.receiver(&topics::PRIMITIVE_RESULT)?,
-            goal_rx: p.receiver(&topics::PRIMITIVE_GOAL)?,
             status_rx: p.receiver(&topics::PLANNER_STATUS)?,
         })
     }
-
-    /// Waits (bounded by `cfg.startup_timeout`) until every peer of `cfg.peers` has opened
-    /// its ports, so nothing of tick 0 is lost.
-    pub fn wait_for_peers(
-        &self,
-        ctx: &ProcessContext,
-        cfg: &EpisodeConfig,
-    ) -> Result<(), BodyError> {
-        let wants = |peer: &str| cfg.peers.contains(&peer);
-        let mut checks = Vec::new();
-        if wants("rt_controller") {
-            checks.push(ReadinessCheck::subscribed("rt_controller", &self.state_tx));
-            checks.push(ReadinessCheck::publishing("rt_controller", &self.cmd_rx));
-        }
-        if wants("perception") {
-            checks.push(ReadinessCheck::subscribed("perception", &self.wrist_tx));
-            checks.push(ReadinessCheck::publishing("perception", &self.belief_rx));
-        }
-        if wants("planner") {
-            // The planner connects to the beliefs first, then opens the port it dispatches
-            // primitives on: once that exists, no belief from tick 0 on is lost to it.
-            checks.push(ReadinessCheck::publishing("planner", &self.goal_rx));
-        }
-        wait_until_ready(&checks, cfg.startup_timeout, &ctx.stop)?;
-        Ok(())
-    }
-
-    /// Tells everyone the episode is over after `ticks` (as a shutdown when it `failed`), so
-    /// nobody waits for us, then stays until the followers have read it (bounded).
-    pub fn announce_end(&mut self, cfg: &EpisodeConfig, ticks: u64, failed: bool) {
-        let kind = if failed {
-            SimControlKind::Shutdown
-        } else {
-            SimControlKind::EpisodeEnd
-        };
-        let end = SimControl {
-            header: Header {
-                tick: ticks,
-                ..Header::default()
-            },
-            seed: cfg.seed,
-            ticks,
-            kind: kind.to_raw(),
-            reserved: 0,
-        };
-        match self.control_tx.send(&end) {
-            Ok(()) => wait_for_followers_to_leave(&self.control_tx, cfg.peer_timeout),
-            Err(e) => tracing::warn!("cannot announce the end of the episode: {e}"),
-        }
-    }
 }
 
-/// The two depth frames, allocated once per episode.
-pub fn frame_buffers() -> Result<(Box<DepthFrame>, Box<DepthFrame>), BodyError> {
-    let wrist = DepthFrame::empty(CameraId::Wrist, 0, 0).ok_or("an empty wrist frame")?;
-    let global = DepthFrame::empty(CameraId::Global, 0, 0).ok_or("an empty global frame")?;
-    Ok((Box::new(wrist), Box::new(global)))
-}
-
-/// Counters every episode reports, lock-step or real-time.
+/// Counters every lock-step episode reports.
 pub fn report_world(ctx: &mut ProcessContext, world: &World, ticks: u64, frames: u64) {
     let r = &mut ctx.report;
     r.count("ticks", ticks);
     r.count("frames", frames);
-    r.count("sim_time_ms", ticks);
+    report_verdict(r, world);
+}
+
+/// The world's side of every report, lock-step or real-time: sim time and the verdict.
+pub fn report_verdict(r: &mut ProcessReport, world: &World) {
+    r.count("sim_time_ms", world.tick());
     let verdict = world.verdict();
     r.count("bolts_out", verdict.bolts_out.len() as u64);
     r.count("arm_pack_contacts", verdict.arm_pack_contact_ticks);
@@ -168,21 +76,23 @@ pub fn run_episode(
     world: &mut World,
 ) -> Result<(), BodyError> {
     let mut ports = SimPorts::open(ctx)?;
-    ports.wait_for_peers(ctx, cfg)?;
+    ports.robot.wait_for_peers(cfg, &ctx.stop)?;
     tracing::info!(ticks = cfg.ticks, peers = ?cfg.peers, "peers ready, starting lock-step");
     let wants = |peer: &str| cfg.peers.contains(&peer);
     let SimPorts {
-        state_tx,
-        cmd_rx,
-        wrist_tx,
-        global_tx,
-        belief_rx,
+        robot:
+            RobotSidePorts {
+                state_tx,
+                cmd_rx,
+                camera_tx: [wrist_tx, global_tx],
+                belief_rx,
+                task_tx,
+                goal_rx,
+                ..
+            },
         truth_tx,
-        task_tx,
         result_rx,
-        goal_rx,
         status_rx,
-        ..
     } = &mut ports;
     task_tx.send(&world.task_spec())?;
     // The planner owes an answer after the first belief, and after every result.
@@ -278,7 +188,12 @@ pub fn run_episode(
         tracing::info!(?state, ticks, "the planner finished the episode");
     }
 
-    ports.announce_end(cfg, ticks, result.is_err());
+    let end = if result.is_err() {
+        SimControlKind::Shutdown
+    } else {
+        SimControlKind::EpisodeEnd
+    };
+    ports.robot.announce_end(cfg, ticks, end);
     report_world(ctx, world, ticks, frames);
     let r = &mut ctx.report;
     r.count("beliefs_awaited", beliefs);
@@ -359,22 +274,4 @@ fn hash_state(hash: &mut StreamHash, state: &RobotState) {
         state.spindle_torque,
     ]);
     hash.add_u64(u64::from(state.status));
-}
-
-/// The announcement lives in our shared memory: stay until every follower has read it and
-/// closed its port, or they would find it gone. Bounded by `limit`.
-fn wait_for_followers_to_leave(control_tx: &Sender<SimControl>, limit: Duration) {
-    let start = Instant::now();
-    while control_tx.subscriber_count() > 0 {
-        if start.elapsed() >= limit {
-            tracing::warn!(
-                "{} follower(s) still on '{}' {} ms after the end of the episode",
-                control_tx.subscriber_count(),
-                control_tx.service(),
-                limit.as_millis()
-            );
-            return;
-        }
-        std::thread::sleep(Duration::from_millis(1));
-    }
 }

@@ -479,6 +479,11 @@ impl World {
         Ok(q)
     }
 
+    /// Each joint drive's effort limit, Nm: the drives clip commands to these.
+    pub fn torque_limits(&self) -> [f64; NUM_JOINTS] {
+        std::array::from_fn(|i| self.arm.drive(i).effort)
+    }
+
     /// Takes the command for the next step. A command with non-finite values or an unknown
     /// spindle mode is refused and the previous one held, as a drive would; once braked every
     /// command is ignored.

@@ -98,7 +98,7 @@ fn iceoryx2_allocates_exactly_once_per_loaned_sample_and_nowhere_else() {
 #[test]
 fn ten_thousand_ticks_of_send_receive_and_control_allocate_nothing_of_their_own() {
     let instance = Instance::new(&unique_instance("alloc")).unwrap();
-    let robot = Participant::new(&instance, "sim").unwrap();
+    let robot = Participant::new(&instance, services::ROBOT_SIDE_NODE).unwrap();
     let controller = Participant::new(&instance, "rt_controller").unwrap();
     let mut state_tx = robot.sender(&topics::ROBOT_STATE).unwrap();
     let cmd_rx = robot.receiver(&topics::ROBOT_COMMAND).unwrap();

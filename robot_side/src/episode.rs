@@ -1,0 +1,125 @@
+//! One episode of a robot side: how long, how often the cameras fire, whom to wait for.
+
+use std::time::Duration;
+
+/// The peers a robot side can wait for before tick 0.
+pub const KNOWN_PEERS: [&str; 3] = ["rt_controller", "perception", "planner"];
+
+/// What one episode is: its length, its camera rate, whom to wait for.
+#[derive(Debug, Clone)]
+pub struct EpisodeConfig {
+    /// Ticks to step (1 tick = 1 ms of the robot's clock).
+    pub ticks: u64,
+    /// A camera frame every this many ticks (33 = 30 Hz).
+    pub camera_period_ticks: u64,
+    /// Seed of the episode, announced with `EpisodeEnd` (0 where nothing is random).
+    pub seed: u64,
+    /// Peers that must be up before tick 0 (a subset of [`KNOWN_PEERS`]).
+    pub peers: Vec<&'static str>,
+    /// Bound on each wait for a peer (lock-step answers, followers leaving at the end).
+    pub peer_timeout: Duration,
+    /// Bound on the wait for peers before tick 0.
+    pub startup_timeout: Duration,
+}
+
+/// The episode flags every robot side takes.
+#[derive(Debug, Clone, clap::Args)]
+pub struct EpisodeArgs {
+    /// Episode length, seconds of the robot's clock (default: the robot side's own).
+    #[arg(long)]
+    pub duration_s: Option<f64>,
+    /// Peers to wait for before tick 0, comma-separated (rt_controller, perception, planner).
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "rt_controller,perception,planner"
+    )]
+    pub peers: Vec<String>,
+    /// Longest wait for all peers before tick 0, ms.
+    #[arg(long, default_value_t = 10_000)]
+    pub startup_timeout_ms: u64,
+}
+
+impl EpisodeArgs {
+    /// The episode these flags describe; `default_duration_s` where `--duration-s` is not
+    /// given. The error is one line for the user.
+    pub fn config(
+        &self,
+        default_duration_s: f64,
+        camera_period_ticks: u64,
+        seed: u64,
+        peer_timeout: Duration,
+    ) -> Result<EpisodeConfig, String> {
+        let mut peers = Vec::new();
+        for name in &self.peers {
+            match KNOWN_PEERS.iter().find(|k| **k == name.as_str()) {
+                Some(k) => peers.push(*k),
+                None => {
+                    return Err(format!(
+                        "unknown peer '{name}' in --peers (known: {})",
+                        KNOWN_PEERS.join(", ")
+                    ));
+                }
+            }
+        }
+        let duration_s = self.duration_s.unwrap_or(default_duration_s);
+        if !(duration_s.is_finite() && duration_s > 0.0) {
+            return Err(format!(
+                "--duration-s must be a positive number of seconds, got {duration_s}"
+            ));
+        }
+        if camera_period_ticks == 0 {
+            return Err("the camera period must be at least one tick".to_owned());
+        }
+        Ok(EpisodeConfig {
+            ticks: (duration_s * 1000.0).round() as u64,
+            camera_period_ticks,
+            seed,
+            peers,
+            peer_timeout,
+            startup_timeout: Duration::from_millis(self.startup_timeout_ms),
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn args(peers: &[&str], duration_s: Option<f64>) -> EpisodeArgs {
+        EpisodeArgs {
+            duration_s,
+            peers: peers.iter().map(|p| (*p).to_owned()).collect(),
+            startup_timeout_ms: 500,
+        }
+    }
+
+    #[test]
+    fn flags_make_the_episode() {
+        let cfg = args(&["rt_controller"], Some(2.5))
+            .config(40.0, 33, 7, Duration::from_secs(2))
+            .unwrap();
+        assert_eq!(cfg.ticks, 2_500);
+        assert_eq!(cfg.peers, ["rt_controller"]);
+        assert_eq!(cfg.startup_timeout, Duration::from_millis(500));
+        let cfg = args(&[], None)
+            .config(40.0, 33, 7, Duration::from_secs(2))
+            .unwrap();
+        assert_eq!(cfg.ticks, 40_000);
+    }
+
+    #[test]
+    fn unknown_peers_and_bad_durations_are_refused_by_name() {
+        let e = args(&["controller"], None)
+            .config(1.0, 33, 0, Duration::ZERO)
+            .unwrap_err();
+        assert!(
+            e.contains("'controller'") && e.contains("rt_controller"),
+            "{e}"
+        );
+        let e = args(&[], Some(-1.0))
+            .config(1.0, 33, 0, Duration::ZERO)
+            .unwrap_err();
+        assert!(e.contains("--duration-s"), "{e}");
+    }
+}

@@ -1,0 +1,60 @@
+//! What a robot side must be able to do with its arm, tool and cameras; the rest of the
+//! contract is [`crate::realtime::run`]'s.
+
+use services::ProcessReport;
+use services::process::BodyError;
+use shared_types::{CameraId, DepthFrame, JointCommand, NUM_JOINTS, RobotState, TaskSpec};
+
+/// The arm, the nutrunner and the cameras of one robot side: simulated, modelled or real.
+///
+/// [`crate::realtime::run`] calls these in a fixed order every tick k: for k > 0
+/// [`apply`](Self::apply) (a fresh, checked command) or [`brake`](Self::brake) (or neither,
+/// to hold), then [`step`](Self::step); then [`measure`](Self::measure)`(k)`, and at camera
+/// ticks [`render`](Self::render) both cameras and [`frames_sent`](Self::frames_sent). None
+/// of them may block for longer than a small part of the 1 ms tick, and none may allocate
+/// after start-up.
+///
+/// For a real arm: `apply` hands the torques to the drive bus for the coming cycle, `step`
+/// completes that bus cycle, `measure` reads the encoders, torque sensors and the spindle.
+pub trait RobotHardware {
+    /// Each joint drive's torque limit, Nm (positive). Commands are clipped to these before
+    /// [`apply`](Self::apply) sees them, and the state reports the clipping.
+    fn torque_limits(&self) -> [f64; NUM_JOINTS];
+
+    /// The task to publish on `task/spec` before tick 0 (every bolt's coarse pose and the
+    /// thread), or `None` when this robot side has none to give.
+    fn task_spec(&self) -> Option<TaskSpec>;
+
+    /// Takes `cmd` for the coming tick and every tick after it until the next call. Every
+    /// value is finite, the spindle mode valid, each torque within [`torque_limits`].
+    ///
+    /// [`torque_limits`]: Self::torque_limits
+    fn apply(&mut self, cmd: &JointCommand);
+
+    /// Safe stop from now on: joint damping, no commanded torque, spindle off. Called on
+    /// every tick once braked; commands are never applied again in this episode.
+    fn brake(&mut self);
+
+    /// Advances one tick (1 ms). An error ends the episode (the robot side announces a
+    /// shutdown and exits 1 with it).
+    fn step(&mut self) -> Result<(), BodyError>;
+
+    /// What the sensors read now, stamped `tick`. The status bits are the hardware's own
+    /// (e.g. a drive that saturated on its speed envelope); the loop adds its own.
+    fn measure(&mut self, tick: u64) -> RobotState;
+
+    /// Renders `camera` as it sees the scene now into `frame` (no allocation), stamped with
+    /// the tick of the last [`measure`](Self::measure).
+    fn render(&mut self, camera: CameraId, frame: &mut DepthFrame);
+
+    /// Both frames of a camera tick went out: the place for anything published with them
+    /// (the simulator's ground truth).
+    fn frames_sent(&mut self) -> Result<(), BodyError> {
+        Ok(())
+    }
+
+    /// Adds this robot side's own counters to the process report at the end of the episode.
+    fn report(&self, report: &mut ProcessReport) {
+        let _ = report;
+    }
+}

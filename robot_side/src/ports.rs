@@ -1,0 +1,127 @@
+//! The robot side's ports on the bus, the wait for peers before tick 0, and the end of the
+//! episode on `sim/control`.
+
+use std::time::{Duration, Instant};
+
+use services::lockstep::{LockstepError, ReadinessCheck, wait_until_ready};
+use services::process::BodyError;
+use services::{OpenError, Participant, Receiver, Sender, ShutdownFlag, topics};
+use shared_types::{
+    CameraId, DepthFrame, Header, JointCommand, PredicateBelief, PrimitiveGoal, RobotState,
+    SimControl, SimControlKind, TaskSpec,
+};
+
+use crate::episode::EpisodeConfig;
+
+/// Every port a robot side has, lock-step or real time, simulated or not.
+pub struct RobotSidePorts {
+    /// `robot/state`, every tick, whatever the peers do.
+    pub state_tx: Sender<RobotState>,
+    /// `robot/command`, the controller's answers: only the one naming the tick counts,
+    /// only if it came before the deadline.
+    pub cmd_rx: Receiver<JointCommand>,
+    /// `camera/wrist` and `camera/global`, at camera ticks (history 1, so a subscriber that
+    /// connects late still gets the last frame), in [`CameraId`] order.
+    pub camera_tx: [Sender<DepthFrame>; 2],
+    /// `perception/belief`: awaited in lock-step, only counted in real time (a robot side
+    /// on its own clock never waits for perception).
+    pub belief_rx: Receiver<PredicateBelief>,
+    /// `sim/control`, the end of the episode.
+    pub control_tx: Sender<SimControl>,
+    /// `task/spec`, the task, once before tick 0 (history 1: a planner that connects late
+    /// still gets it).
+    pub task_tx: Sender<TaskSpec>,
+    /// `primitive/goal`: the planner is ready once it has a publisher here.
+    pub goal_rx: Receiver<PrimitiveGoal>,
+}
+
+impl RobotSidePorts {
+    /// Opens every port.
+    pub fn open(p: &Participant) -> Result<Self, OpenError> {
+        Ok(Self {
+            state_tx: p.sender(&topics::ROBOT_STATE)?,
+            cmd_rx: p.receiver(&topics::ROBOT_COMMAND)?,
+            camera_tx: [
+                p.sender(&topics::CAMERA_WRIST)?,
+                p.sender(&topics::CAMERA_GLOBAL)?,
+            ],
+            belief_rx: p.receiver(&topics::BELIEF)?,
+            control_tx: p.sender(&topics::SIM_CONTROL)?,
+            task_tx: p.sender(&topics::TASK)?,
+            goal_rx: p.receiver(&topics::PRIMITIVE_GOAL)?,
+        })
+    }
+
+    /// Waits (bounded by `cfg.startup_timeout`) until every peer of `cfg.peers` has opened
+    /// its ports, so nothing of tick 0 is lost.
+    pub fn wait_for_peers(
+        &self,
+        cfg: &EpisodeConfig,
+        stop: &ShutdownFlag,
+    ) -> Result<(), LockstepError> {
+        let wants = |peer: &str| cfg.peers.contains(&peer);
+        let mut checks = Vec::new();
+        if wants("rt_controller") {
+            checks.push(ReadinessCheck::subscribed("rt_controller", &self.state_tx));
+            checks.push(ReadinessCheck::publishing("rt_controller", &self.cmd_rx));
+        }
+        if wants("perception") {
+            checks.push(ReadinessCheck::subscribed(
+                "perception",
+                &self.camera_tx[CameraId::Wrist as usize],
+            ));
+            checks.push(ReadinessCheck::publishing("perception", &self.belief_rx));
+        }
+        if wants("planner") {
+            // The planner connects to the beliefs first, then opens the port it dispatches
+            // primitives on: once that exists, no belief from tick 0 on is lost to it.
+            checks.push(ReadinessCheck::publishing("planner", &self.goal_rx));
+        }
+        wait_until_ready(&checks, cfg.startup_timeout, stop)
+    }
+
+    /// Tells everyone the episode is over after `ticks` (`EpisodeEnd`, or `Shutdown` when
+    /// stopped or failed), so nobody waits for us, then stays until the followers have read
+    /// it (bounded by the peer timeout).
+    pub fn announce_end(&mut self, cfg: &EpisodeConfig, ticks: u64, kind: SimControlKind) {
+        let end = SimControl {
+            header: Header {
+                tick: ticks,
+                ..Header::default()
+            },
+            seed: cfg.seed,
+            ticks,
+            kind: kind.to_raw(),
+            reserved: 0,
+        };
+        match self.control_tx.send(&end) {
+            Ok(()) => wait_for_followers_to_leave(&self.control_tx, cfg.peer_timeout),
+            Err(e) => tracing::warn!("cannot announce the end of the episode: {e}"),
+        }
+    }
+}
+
+/// The two depth frames, allocated once per episode.
+pub fn frame_buffers() -> Result<(Box<DepthFrame>, Box<DepthFrame>), BodyError> {
+    let wrist = DepthFrame::empty(CameraId::Wrist, 0, 0).ok_or("an empty wrist frame")?;
+    let global = DepthFrame::empty(CameraId::Global, 0, 0).ok_or("an empty global frame")?;
+    Ok((Box::new(wrist), Box::new(global)))
+}
+
+/// The announcement lives in our shared memory: stay until every follower has read it and
+/// closed its port, or they would find it gone. Bounded by `limit`.
+fn wait_for_followers_to_leave(control_tx: &Sender<SimControl>, limit: Duration) {
+    let start = Instant::now();
+    while control_tx.subscriber_count() > 0 {
+        if start.elapsed() >= limit {
+            tracing::warn!(
+                "{} follower(s) still on '{}' {} ms after the end of the episode",
+                control_tx.subscriber_count(),
+                control_tx.service(),
+                limit.as_millis()
+            );
+            return;
+        }
+        std::thread::sleep(Duration::from_millis(1));
+    }
+}

@@ -1,0 +1,245 @@
+//! The real-time loop: the robot side paces itself to the wall clock at 1 kHz and never waits
+//! for a peer, as a hardware driver must.
+//!
+//! Wake-up k (an absolute deadline, see [`Pacer`]) closes the window of tick k-1: the newest
+//! `JointCommand{k-1}` published before the deadline is checked ([`command_check`]) and
+//! applied; a command of another tick is stale and ignored. Without a usable command (none,
+//! late, or refused) the last one is held and the miss counted, and after
+//! [`BRAKE_AFTER_MISSES`] consecutive misses the hardware brakes until the end (see
+//! [`CommandWatch`]). Then the hardware steps 1 ms and `RobotState{k}` goes out with the
+//! status bits of what happened, and at camera ticks both depth frames. Beliefs are drained
+//! and counted but never awaited. The controller cannot tell this from lock-step: it answers
+//! each state as it arrives.
+//!
+//! [`command_check`]: crate::command_check
+
+use std::time::Duration;
+
+use services::LatencyHistogram;
+use services::clock::monotonic_ns;
+use services::process::{BodyError, ProcessContext};
+use shared_types::{CameraId, JointCommand, SimControlKind, robot_status};
+
+use crate::command_check::{Checked, check};
+use crate::command_watch::{Action, BRAKE_AFTER_MISSES, CommandWatch};
+use crate::episode::EpisodeConfig;
+use crate::fault::{Faults, InjectedFault};
+use crate::hardware::RobotHardware;
+use crate::pacer::Pacer;
+use crate::ports::{RobotSidePorts, frame_buffers};
+
+/// The length of a tick, ns.
+pub const TICK_NS: u64 = 1_000_000;
+
+/// What the loop counted besides the [`CommandWatch`].
+#[derive(Debug, Default)]
+struct Counts {
+    ticks: u64,
+    frames: u64,
+    beliefs: u64,
+    late_commands: u64,
+    refused_commands: u64,
+    saturated_commands: u64,
+    overruns: u64,
+}
+
+/// The command window of one tick: what arrived for it, and what became of it.
+struct Window<'a> {
+    watch: &'a mut CommandWatch,
+    counts: &'a mut Counts,
+    faults: Faults,
+}
+
+impl Window<'_> {
+    /// Picks the newest command of `tick` stamped before `deadline_ns` from `rx`.
+    fn take(
+        &mut self,
+        rx: &services::Receiver<JointCommand>,
+        tick: u64,
+        deadline_ns: u64,
+        answer: &mut LatencyHistogram,
+        sent_at: u64,
+    ) -> Result<Option<JointCommand>, BodyError> {
+        let mut fresh = None;
+        while let Some(cmd) = rx.try_recv()? {
+            if cmd.header.tick != tick && !self.faults.has(InjectedFault::AnyTick) {
+                self.watch.stale();
+            } else if cmd.header.stamp_ns > deadline_ns {
+                self.counts.late_commands += 1;
+            } else {
+                answer.record_ns(cmd.header.stamp_ns.saturating_sub(sent_at));
+                fresh = Some(cmd);
+            }
+        }
+        Ok(fresh)
+    }
+
+    /// Checks `fresh` against `limits`: `(usable command, refused, saturated)`.
+    fn check(
+        &mut self,
+        fresh: Option<JointCommand>,
+        limits: &[f64; shared_types::NUM_JOINTS],
+    ) -> (Option<JointCommand>, bool, bool) {
+        let Some(cmd) = fresh else {
+            return (None, false, false);
+        };
+        if self.faults.has(InjectedFault::AcceptNonFinite) && !cmd.is_finite() {
+            return (Some(cmd), false, false);
+        }
+        match check(&cmd, limits) {
+            Checked::Accepted { .. } if self.faults.has(InjectedFault::NoSaturation) => {
+                (Some(cmd), false, false)
+            }
+            Checked::Accepted { cmd, saturated } => {
+                self.counts.saturated_commands += u64::from(saturated);
+                (Some(cmd), false, saturated)
+            }
+            Checked::Refused(reason) => {
+                self.counts.refused_commands += 1;
+                tracing::debug!(tick = cmd.header.tick, ?reason, "command refused");
+                (None, true, false)
+            }
+        }
+    }
+}
+
+/// Runs one real-time episode of `hw`: opens the ports, waits for the peers of `cfg`,
+/// publishes the task, runs `cfg.ticks` ticks, announces the end and fills the report.
+pub fn run<H: RobotHardware>(
+    ctx: &mut ProcessContext,
+    cfg: &EpisodeConfig,
+    faults: Faults,
+    hw: &mut H,
+) -> Result<(), BodyError> {
+    let mut ports = RobotSidePorts::open(&ctx.participant)?;
+    ports.wait_for_peers(cfg, &ctx.stop)?;
+    if let Some(task) = hw.task_spec() {
+        ports.task_tx.send(&task)?;
+    }
+    tracing::info!(
+        ticks = cfg.ticks,
+        peers = ?cfg.peers,
+        "peers ready, starting real-time at 1 kHz (brakes after {BRAKE_AFTER_MISSES} missed ticks)"
+    );
+    let (mut wrist_frame, mut global_frame) = frame_buffers()?;
+    let limits = hw.torque_limits();
+    let mut lateness = LatencyHistogram::new("robot clock lateness");
+    let mut answer = LatencyHistogram::new("state->command");
+    let mut watch = CommandWatch::default();
+    let mut n = Counts::default();
+    let pacer = Pacer::start_now(Duration::from_nanos(TICK_NS));
+    let mut sent_at = 0u64;
+    // Status bits of the command in force: they stay with it while it is held.
+    let mut in_force_saturated = false;
+    let mut stopped = false;
+
+    let result: Result<(), BodyError> = (|| {
+        for k in 0..=cfg.ticks {
+            let late = pacer.sleep_until(k);
+            lateness.record_ns(late);
+            if late > TICK_NS {
+                n.overruns += 1;
+            }
+            if ctx.stop.is_requested() {
+                stopped = true;
+                return Ok(());
+            }
+            let mut refused = false;
+            if k > 0 {
+                let mut window = Window {
+                    watch: &mut watch,
+                    counts: &mut n,
+                    faults,
+                };
+                let fresh = window.take(
+                    &ports.cmd_rx,
+                    k - 1,
+                    pacer.deadline_ns(k),
+                    &mut answer,
+                    sent_at,
+                )?;
+                let (usable, was_refused, saturated) = window.check(fresh, &limits);
+                refused = was_refused;
+                let mut action = watch.decide(k - 1, usable);
+                if faults.has(InjectedFault::NeverBrake) && action == Action::Brake {
+                    action = Action::Hold;
+                }
+                match action {
+                    Action::Apply(cmd) => {
+                        in_force_saturated = saturated;
+                        hw.apply(&cmd);
+                    }
+                    Action::Hold => {}
+                    Action::Brake => {
+                        in_force_saturated = false;
+                        hw.brake();
+                    }
+                }
+                hw.step()?;
+                n.ticks += 1;
+            }
+            if k == cfg.ticks {
+                break;
+            }
+            let mut state = hw.measure(k);
+            let (mut bits, missed) = watch.status();
+            if faults.has(InjectedFault::NeverBrake) && bits & robot_status::BRAKED != 0 {
+                bits = (bits & !robot_status::BRAKED) | robot_status::HOLDING_LAST_COMMAND;
+            }
+            if refused {
+                bits |= robot_status::COMMAND_REFUSED;
+            }
+            if in_force_saturated {
+                bits |= robot_status::TORQUE_SATURATED;
+            }
+            state.status |= bits;
+            state.missed_commands = missed;
+            sent_at = monotonic_ns();
+            ports.state_tx.send(&state)?;
+            if k % cfg.camera_period_ticks == 0 {
+                hw.render(CameraId::Wrist, &mut wrist_frame);
+                hw.render(CameraId::Global, &mut global_frame);
+                let [wrist_tx, global_tx] = &mut ports.camera_tx;
+                wrist_tx.send(&wrist_frame)?;
+                global_tx.send(&global_frame)?;
+                hw.frames_sent()?;
+                n.frames += 1;
+            }
+            while ports.belief_rx.try_recv_with(|_| ())?.is_some() {
+                n.beliefs += 1;
+            }
+        }
+        Ok(())
+    })();
+
+    if let Some(tick) = watch.braked_at() {
+        tracing::warn!(
+            "braked at tick {tick} after {BRAKE_AFTER_MISSES} consecutive missed commands"
+        );
+    }
+    let kind = if stopped || result.is_err() {
+        SimControlKind::Shutdown
+    } else {
+        SimControlKind::EpisodeEnd
+    };
+    ports.announce_end(cfg, n.ticks, kind);
+    let r = &mut ctx.report;
+    r.count("ticks", n.ticks);
+    r.count("frames", n.frames);
+    r.count("realtime", 1);
+    r.count("deadline_misses", watch.total_misses());
+    r.count("held_commands", watch.holds());
+    r.count("stale_commands", watch.stale_commands());
+    r.count("late_commands", n.late_commands);
+    r.count("refused_commands", n.refused_commands);
+    r.count("saturated_commands", n.saturated_commands);
+    r.count("braked", u64::from(watch.braked_at().is_some()));
+    if let Some(tick) = watch.braked_at() {
+        r.count("braked_at_tick", tick);
+    }
+    r.count("overruns", n.overruns);
+    r.count("beliefs", n.beliefs);
+    r.latency = vec![lateness.summary(), answer.summary()];
+    hw.report(r);
+    result
+}
