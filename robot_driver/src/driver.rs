@@ -1,0 +1,229 @@
+//! The model driver: the cell's arm, spindle and cameras behind [`RobotHardware`].
+
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use robot_side::RobotHardware;
+use rt_controller::model::{FrameId, ModelError, RobotModel};
+use services::ProcessReport;
+use services::process::BodyError;
+use shared_types::{
+    CameraId, DepthFrame, Header, JointCommand, NUM_JOINTS, Pose, RobotState, SpindleMode,
+    TASK_MAX_BOLTS, TaskSpec,
+};
+
+use crate::arm::{DT, ModelArm};
+use crate::cell::Cell;
+use crate::depth::PlaneCamera;
+use crate::spindle::Spindle;
+
+/// The driver could not be built from its cell file.
+#[derive(Debug, thiserror::Error)]
+pub enum DriverError {
+    /// The URDF is unusable as a 7-DOF arm.
+    #[error(transparent)]
+    Model(#[from] ModelError),
+    /// A link the cell file names is not in the URDF.
+    #[error("{cell}: the {what} link '{link}' is not in {urdf}")]
+    NoLink {
+        /// The cell file.
+        cell: String,
+        /// What the link is for.
+        what: &'static str,
+        /// The missing link.
+        link: String,
+        /// The URDF.
+        urdf: String,
+    },
+}
+
+/// The arm, spindle and cameras of the cell, integrated on the driver's own clock.
+pub struct ModelDriver {
+    cell: Cell,
+    arm: ModelArm,
+    spindle: Spindle,
+    flange: FrameId,
+    wrist_link: FrameId,
+    wrist: PlaneCamera,
+    global: PlaneCamera,
+    global_pose: Isometry3<f64>,
+    tick: u64,
+}
+
+impl ModelDriver {
+    /// The driver of `cell`, at rest at the cell's initial joint positions.
+    pub fn new(cell: Cell) -> Result<Self, DriverError> {
+        let urdf = cell.urdf_path();
+        let model = RobotModel::load(&urdf, None)?;
+        let link = |what: &'static str, name: &str| {
+            model.frame_id(name).ok_or_else(|| DriverError::NoLink {
+                cell: cell.source.display().to_string(),
+                what,
+                link: name.to_owned(),
+                urdf: urdf.display().to_string(),
+            })
+        };
+        let flange = link("flange", &cell.arm.flange_link)?;
+        let wrist_name = cell.cameras.wrist.frame.clone().unwrap_or_default();
+        let wrist_link = link("wrist camera", &wrist_name)?;
+        let [x, y, z] = cell.cameras.global.position_m.unwrap_or([0.0, 0.0, 1.0]);
+        let global_pose = Isometry3::from_parts(
+            Translation3::new(x, y, z),
+            // Looking straight down: camera z = base -z, x = base x, y = base -y.
+            UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI),
+        );
+        Ok(Self {
+            wrist: PlaneCamera::new(CameraId::Wrist, &cell.cameras.wrist),
+            global: PlaneCamera::new(CameraId::Global, &cell.cameras.global),
+            arm: ModelArm::new(model, cell.arm.initial_q, cell.arm.armature_kgm2),
+            spindle: Spindle::default(),
+            flange,
+            wrist_link,
+            global_pose,
+            tick: 0,
+            cell,
+        })
+    }
+
+    /// The arm's model state.
+    pub fn arm(&self) -> &ModelArm {
+        &self.arm
+    }
+
+    /// What the flange sensor reads with nothing touching the tool: its weight, flange frame.
+    fn flange_wrench(&self, poses: &rt_controller::model::LinkPoses) -> [f64; 6] {
+        let model = self.arm.model();
+        let Some(flange) = model.frame_pose(poses, self.flange) else {
+            return [0.0; 6];
+        };
+        let weight = flange.rotation.inverse() * (model.gravity() * self.cell.tool.mass_kg);
+        let torque = Vector3::from(self.cell.tool.com_m).cross(&weight);
+        [weight.x, weight.y, weight.z, torque.x, torque.y, torque.z]
+    }
+}
+
+impl RobotHardware for ModelDriver {
+    fn torque_limits(&self) -> [f64; NUM_JOINTS] {
+        self.arm.torque_limits()
+    }
+
+    fn task_spec(&self) -> Option<TaskSpec> {
+        let t = &self.cell.task;
+        let mut task = TaskSpec {
+            header: Header::default(),
+            bolts: [Pose::IDENTITY; TASK_MAX_BOLTS],
+            pitch_m: t.pitch_m,
+            thread_length_m: t.thread_length_m,
+            bolt_count: 0,
+            target_bolt: t.target_bolt,
+            camera_period_ticks: self.cell.camera_period_ticks() as u32,
+            reserved: 0,
+        };
+        for (slot, p) in task.bolts.iter_mut().zip(&t.bolts) {
+            *slot = Pose {
+                position: *p,
+                rotation: [1.0, 0.0, 0.0, 0.0],
+            };
+            task.bolt_count += 1;
+        }
+        Some(task)
+    }
+
+    fn apply(&mut self, cmd: &JointCommand) {
+        self.arm.set_torques(&cmd.tau);
+        // The loop passes valid modes only; Off is the safe reading of anything else.
+        self.spindle
+            .command(cmd.mode().unwrap_or(SpindleMode::Off), cmd.spindle_setpoint);
+    }
+
+    fn brake(&mut self) {
+        self.arm.brake();
+        self.spindle.off();
+    }
+
+    fn step(&mut self) -> Result<(), BodyError> {
+        self.arm.step()?;
+        self.spindle.step(&self.cell.tool, DT);
+        self.tick += 1;
+        Ok(())
+    }
+
+    fn measure(&mut self, tick: u64) -> RobotState {
+        let poses = self.arm.model().link_poses(self.arm.q());
+        let mut s = RobotState::at_rest(tick, (*self.arm.q()).into());
+        s.qd = (*self.arm.qd()).into();
+        s.tau_measured = (*self.arm.tau()).into();
+        s.flange_wrench = self.flange_wrench(&poses);
+        s.spindle_angle = self.spindle.angle;
+        s.spindle_velocity = self.spindle.velocity;
+        s.spindle_torque = self.spindle.torque;
+        s
+    }
+
+    fn render(&mut self, camera: CameraId, frame: &mut DepthFrame) {
+        let plane = self.cell.scene.plane_z_m;
+        match camera {
+            CameraId::Wrist => {
+                let poses = self.arm.model().link_poses(self.arm.q());
+                let pose = self
+                    .arm
+                    .model()
+                    .frame_pose(&poses, self.wrist_link)
+                    .unwrap_or(poses.tip);
+                self.wrist.render(&pose, plane, self.tick, frame);
+            }
+            CameraId::Global => self
+                .global
+                .render(&self.global_pose, plane, self.tick, frame),
+        }
+    }
+
+    fn report(&self, report: &mut ProcessReport) {
+        report.count("model_time_ms", self.tick);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cell::default_path;
+
+    fn driver() -> ModelDriver {
+        ModelDriver::new(Cell::from_file(&default_path()).unwrap()).unwrap()
+    }
+
+    #[test]
+    fn at_rest_the_flange_carries_the_tool_weight() {
+        let mut d = driver();
+        let s = d.measure(0);
+        let f = Vector3::new(s.flange_wrench[0], s.flange_wrench[1], s.flange_wrench[2]);
+        assert!((f.norm() - 1.5 * 9.81).abs() < 1e-9, "{f}");
+        assert_eq!(s.q, d.cell.arm.initial_q);
+    }
+
+    #[test]
+    fn the_task_and_the_frames_come_from_the_cell() {
+        let mut d = driver();
+        let task = d.task_spec().unwrap();
+        assert_eq!(task.bolt_count, 1);
+        assert_eq!(task.camera_period_ticks, 33);
+        let mut frame = DepthFrame::empty(CameraId::Wrist, 0, 0).unwrap();
+        d.render(CameraId::Wrist, &mut frame);
+        // The tool points down at the plane from a few centimetres: most pixels see it.
+        let px = frame.pixels().unwrap();
+        let seen = px.iter().filter(|d| **d > 0.0).count();
+        assert!(seen > px.len() / 2, "{seen} of {}", px.len());
+    }
+
+    #[test]
+    fn a_step_moves_the_clock_and_the_spindle() {
+        let mut d = driver();
+        let mut cmd = JointCommand::zero(0);
+        cmd.spindle_mode = SpindleMode::Velocity.to_raw();
+        cmd.spindle_setpoint = 5.0;
+        d.apply(&cmd);
+        for _ in 0..100 {
+            d.step().unwrap();
+        }
+        let s = d.measure(100);
+        assert!(s.spindle_velocity > 1.0 && s.spindle_angle > 0.0);
+    }
+}
