@@ -1,6 +1,8 @@
 //! Helpers for tests that start the real binaries: find them, start them with a watchdog,
 //! write throw-away launch files, and check that nothing outlives a run.
 
+pub mod conformance;
+
 use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Stdio};

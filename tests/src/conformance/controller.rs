@@ -1,0 +1,104 @@
+//! The controller's stand-in: it plays `rt_controller`'s part of the bus (connects to the
+//! state first, then opens its command port, answers each state with the command of its tick)
+//! and holds the arm still with gravity compensation plus a stiff joint PD, so that the
+//! torques it sends are known and small.
+
+use std::path::Path;
+use std::time::Duration;
+
+use rt_controller::model::{JointVector, RobotModel};
+use services::{Instance, Participant, Receiver, Sender, ShutdownFlag, topics};
+use shared_types::{JointCommand, NUM_JOINTS, RobotState, SimControl};
+
+/// Joint stiffness of the hold, Nm/rad.
+const KP: f64 = 200.0;
+/// Joint damping of the hold, Nm s/rad.
+const KD: f64 = 10.0;
+
+/// One controller process's worth of ports, in-process.
+pub struct StandInController {
+    state_rx: Receiver<RobotState>,
+    control_rx: Receiver<SimControl>,
+    cmd_tx: Option<Sender<JointCommand>>,
+    model: RobotModel,
+    hold_at: Option<JointVector>,
+    // Dropped last: the ports above belong to this node.
+    _participant: Participant,
+}
+
+impl StandInController {
+    /// Joins `instance` and opens the inputs; the command port comes with [`connect`].
+    ///
+    /// [`connect`]: Self::connect
+    pub fn join(instance: &str, urdf: &Path) -> Result<Self, String> {
+        let instance = Instance::new(instance).map_err(|e| e.to_string())?;
+        let participant =
+            Participant::new(&instance, "rt_controller").map_err(|e| e.to_string())?;
+        let state_rx = participant
+            .receiver(&topics::ROBOT_STATE)
+            .map_err(|e| e.to_string())?;
+        let control_rx = participant
+            .receiver(&topics::SIM_CONTROL)
+            .map_err(|e| e.to_string())?;
+        let model = RobotModel::load(urdf, None).map_err(|e| e.to_string())?;
+        Ok(Self {
+            state_rx,
+            control_rx,
+            cmd_tx: None,
+            model,
+            hold_at: None,
+            _participant: participant,
+        })
+    }
+
+    /// Waits (bounded) for the robot side's state publisher, connects to it, then opens the
+    /// command port: from then on the robot side may start, and nothing it sends is lost.
+    pub fn connect(&mut self, timeout: Duration) -> Result<(), String> {
+        self.state_rx
+            .connect(timeout, &ShutdownFlag::never())
+            .map_err(|e| e.to_string())?;
+        self.cmd_tx = Some(
+            self._participant
+                .sender(&topics::ROBOT_COMMAND)
+                .map_err(|e| e.to_string())?,
+        );
+        Ok(())
+    }
+
+    /// The next state, waiting at most `timeout`.
+    pub fn next_state(&self, timeout: Duration) -> Result<Option<RobotState>, String> {
+        self.state_rx
+            .recv_timeout(timeout)
+            .map_err(|e| e.to_string())
+    }
+
+    /// The next announcement on `sim/control`, if one is waiting.
+    pub fn control(&self) -> Result<Option<SimControl>, String> {
+        self.control_rx.try_recv().map_err(|e| e.to_string())
+    }
+
+    /// Each drive's effort limit, Nm, from the URDF.
+    pub fn torque_limits(&self) -> [f64; NUM_JOINTS] {
+        self.model.limits().effort.into()
+    }
+
+    /// The command that holds the arm where the first state found it.
+    pub fn hold(&mut self, state: &RobotState) -> JointCommand {
+        let q = JointVector::from(state.q);
+        let qd = JointVector::from(state.qd);
+        let target = *self.hold_at.get_or_insert(q);
+        let poses = self.model.link_poses(&q);
+        let tau = self.model.gravity_torques(&poses) + (target - q) * KP - qd * KD;
+        let mut cmd = JointCommand::zero(state.header.tick);
+        cmd.tau = tau.into();
+        cmd
+    }
+
+    /// Sends `cmd` on `robot/command`.
+    pub fn send(&mut self, cmd: &JointCommand) -> Result<(), String> {
+        match &mut self.cmd_tx {
+            Some(tx) => tx.send(cmd).map_err(|e| e.to_string()),
+            None => Err("the stand-in controller is not connected".to_owned()),
+        }
+    }
+}
