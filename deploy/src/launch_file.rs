@@ -296,6 +296,24 @@ mod tests {
     }
 
     #[test]
+    fn the_realtime_variants_differ_only_in_the_robot_side() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("launch");
+        let sim = LaunchFile::load(&dir.join("sim-realtime.toml")).unwrap();
+        let driver = LaunchFile::load(&dir.join("driver-realtime.toml")).unwrap();
+        let rest = |f: &LaunchFile| -> Vec<(String, String, Vec<String>)> {
+            f.processes
+                .iter()
+                .filter(|p| p.name != f.run.ends_with)
+                .map(|p| (p.name.clone(), p.binary.clone(), p.args.clone()))
+                .collect()
+        };
+        assert_eq!(rest(&sim), rest(&driver));
+        assert_eq!(rest(&sim).len(), 3);
+        assert_eq!(sim.run.ends_with, "sim");
+        assert_eq!(driver.run.ends_with, "robot_driver");
+    }
+
+    #[test]
     fn every_shipped_launch_file_parses() {
         let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("launch");
         let mut n = 0;

@@ -184,7 +184,7 @@ fn run(args: &RunArgs) -> Result<ExitCode> {
     let (result, instance) = run_once(&launch, args.instance.as_deref(), args.reports.as_ref())?;
     let machine = Machine::detect();
     if args.json {
-        let episode = summary::episode(&result.reports);
+        let episode = summary::episode(&result.reports, &result.robot_side);
         let out = serde_json::json!({
             "outcome": summary::outcome_text(&result.outcome),
             "wall_s": result.wall.as_secs_f64(),

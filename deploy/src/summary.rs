@@ -91,15 +91,16 @@ pub struct Episode {
     pub planner: String,
     /// Bolts out of their thread at the end.
     pub bolts_out: u64,
-    /// Sim time of the episode, s.
+    /// Length of the episode on the robot's clock (sim time, or the driver's), s.
     pub sim_s: f64,
     /// Ticks on which an arm link touched the pack.
     pub arm_pack_contact_ticks: u64,
 }
 
-/// The episode of a run, when the set had a simulator and a planner.
-pub fn episode(reports: &[ProcessReport]) -> Option<Episode> {
-    let sim = reports.iter().find(|r| r.process == "sim")?;
+/// The episode of a run, when the set had a robot side (`robot_side`, the process whose
+/// end ends the run) and a planner. A robot side without bolts (a driver) reports none out.
+pub fn episode(reports: &[ProcessReport], robot_side: &str) -> Option<Episode> {
+    let sim = reports.iter().find(|r| r.process == robot_side)?;
     let planner = reports.iter().find(|r| r.process == "planner")?;
     let count = |r: &ProcessReport, k: &str| r.counters.get(k).copied().unwrap_or(0);
     let state = if count(planner, "done") == 1 {
@@ -113,7 +114,7 @@ pub fn episode(reports: &[ProcessReport]) -> Option<Episode> {
         steps: planner.records.clone(),
         planner: state.to_owned(),
         bolts_out: count(sim, "bolts_out"),
-        sim_s: count(sim, "sim_time_ms") as f64 * 1e-3,
+        sim_s: count(sim, "ticks") as f64 * 1e-3,
         arm_pack_contact_ticks: count(sim, "arm_pack_contacts"),
     })
 }
@@ -123,7 +124,7 @@ pub fn episode_table(e: &Episode) -> String {
     let mut out = String::new();
     let _ = writeln!(
         out,
-        "episode: planner {}, {} step(s), {} bolt(s) out, {:.2} s sim time",
+        "episode: planner {}, {} step(s), {} bolt(s) out, {:.2} s on the robot's clock",
         e.planner,
         e.steps.len(),
         e.bolts_out,
@@ -164,7 +165,7 @@ pub fn render(result: &RunResult, machine: &Machine) -> String {
     );
     let _ = writeln!(out, "machine: {machine}");
     let _ = writeln!(out);
-    if let Some(e) = episode(&result.reports) {
+    if let Some(e) = episode(&result.reports, &result.robot_side) {
         out.push_str(&episode_table(&e));
         let _ = writeln!(out);
     }

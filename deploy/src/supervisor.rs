@@ -51,6 +51,8 @@ pub struct ChildEnd {
 pub struct RunResult {
     /// How it ended.
     pub outcome: RunOutcome,
+    /// The robot side of the set (the launch file's `ends_with`): its report has the verdict.
+    pub robot_side: String,
     /// Each child's end, in start order.
     pub children: Vec<ChildEnd>,
     /// The reports the children wrote (a killed child writes none).
@@ -300,6 +302,7 @@ pub fn run_set(
         .collect();
     Ok(RunResult {
         outcome,
+        robot_side: launch.run.ends_with.clone(),
         children,
         reports,
         leftovers,

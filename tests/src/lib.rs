@@ -48,10 +48,16 @@ pub fn scratch(test: &str) -> PathBuf {
 
 /// A launch file for the whole set with the simulator running `sim_args`.
 pub fn launch_file(dir: &Path, sim_args: &[&str]) -> PathBuf {
-    let args: Vec<String> = sim_args.iter().map(|a| format!("{a:?}")).collect();
+    launch_file_for(dir, "sim", sim_args)
+}
+
+/// A launch file for the whole set with `robot_side` (`sim`, `robot_driver`) running `args`
+/// and ending the run.
+pub fn launch_file_for(dir: &Path, robot_side: &str, args: &[&str]) -> PathBuf {
+    let args: Vec<String> = args.iter().map(|a| format!("{a:?}")).collect();
     let text = format!(
-        "[run]\nends_with = \"sim\"\nstop_grace_ms = 1000\n\n\
-         [[process]]\nname = \"sim\"\nargs = [{}]\n\n\
+        "[run]\nends_with = \"{robot_side}\"\nstop_grace_ms = 1000\n\n\
+         [[process]]\nname = \"{robot_side}\"\nargs = [{}]\n\n\
          [[process]]\nname = \"rt_controller\"\n\n\
          [[process]]\nname = \"perception\"\n\n\
          [[process]]\nname = \"planner\"\n",

@@ -1,6 +1,7 @@
-//! The set with the simulator on its own wall clock (`sim --realtime`), started through
-//! `disasm run` like users do.
+//! The set with the robot side on its own wall clock (`sim --realtime`, `robot_driver`),
+//! started through `disasm run` like users do.
 
+use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use system_tests::*;
@@ -8,15 +9,14 @@ use system_tests::*;
 /// A watchdog against hangs, not a performance bound.
 const WATCHDOG: Duration = Duration::from_secs(90);
 
-#[test]
-fn a_realtime_run_completes_and_reports_its_clock() {
-    let dir = scratch("rt-complete");
-    let launch = launch_file(&dir, &["--duration-s", "2", "--realtime"]);
+/// Runs `launch` through `disasm run` to its end, checks that it succeeded and left nothing
+/// in shared memory, and returns what it printed and where the reports are.
+fn run_cleanly(launch: &Path, dir: &Path, tag: &str) -> (Finished, PathBuf) {
     let ReportedRun {
         instance,
         reports,
         launcher,
-    } = start_reported(&launch, &dir, "rt-complete");
+    } = start_reported(launch, dir, tag);
     let out = launcher.finish(WATCHDOG);
     assert!(
         out.status.success(),
@@ -24,6 +24,16 @@ fn a_realtime_run_completes_and_reports_its_clock() {
         out.stdout,
         out.stderr
     );
+    let left = leftovers(&instance);
+    assert!(left.is_empty(), "{left:?}");
+    (out, reports)
+}
+
+#[test]
+fn a_realtime_run_completes_and_reports_its_clock() {
+    let dir = scratch("rt-complete");
+    let launch = launch_file(&dir, &["--duration-s", "2", "--realtime"]);
+    let (out, reports) = run_cleanly(&launch, &dir, "rt-complete");
     let sim = report(&reports, "sim");
     // The robot side steps every tick whatever the peers do.
     assert_eq!(counter(&sim, "ticks"), 2_000);
@@ -37,11 +47,6 @@ fn a_realtime_run_completes_and_reports_its_clock() {
         out.stdout.contains("robot clock lateness"),
         "latency table lacks the clock's lateness:\n{}",
         out.stdout
-    );
-    assert!(
-        leftovers(&instance).is_empty(),
-        "{:?}",
-        leftovers(&instance)
     );
 }
 
@@ -101,5 +106,35 @@ fn a_stopped_controller_makes_the_realtime_sim_brake_and_the_run_still_ends() {
         leftovers(&instance).is_empty(),
         "{:?}",
         leftovers(&instance)
+    );
+}
+
+#[test]
+fn the_whole_set_runs_against_the_model_driver_and_ends_with_a_verdict() {
+    let dir = scratch("rt-driver");
+    // driver-realtime.toml, shortened: the same peers, the model driver as the robot side.
+    let launch = launch_file_for(
+        &dir,
+        "robot_driver",
+        &[
+            "--duration-s",
+            "3",
+            "--peers",
+            "rt_controller,perception,planner",
+        ],
+    );
+    let (out, reports) = run_cleanly(&launch, &dir, "rt-driver");
+    let driver = report(&reports, "robot_driver");
+    assert_eq!(counter(&driver, "ticks"), 3_000);
+    assert_eq!(counter(&driver, "realtime"), 1);
+    assert_eq!(counter(&driver, "frames"), 91);
+    // The controller followed the driver's states, perception its frames, as with the sim.
+    assert!(counter(&report(&reports, "rt_controller"), "ticks") > 0);
+    assert!(counter(&report(&reports, "perception"), "wrist_frames") > 0);
+    // The episode's verdict: the planner's word and no bolt out of an empty cell.
+    assert!(
+        out.stdout.contains("episode: planner") && out.stdout.contains("0 bolt(s) out"),
+        "{}",
+        out.stdout
     );
 }
