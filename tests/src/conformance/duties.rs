@@ -9,9 +9,9 @@ use std::time::Duration;
 
 use shared_types::{JointCommand, RobotState, SimControlKind, SpindleMode, robot_status};
 
+use super::controller::StandInController;
 use super::robot::RobotSide;
 use super::session::{Session, Step, Verdict, harness, hold};
-use super::controller::StandInController;
 
 /// Torques the robot side reports as measured must equal the applied command to this, Nm.
 const TORQUE_TOL: f64 = 1e-3;
