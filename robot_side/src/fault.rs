@@ -19,15 +19,18 @@ pub enum InjectedFault {
     NoSaturation,
     /// Applies the newest command whatever tick it names (`any-tick`).
     AnyTick,
+    /// Starts ticking without waiting for its peers (`start-early`).
+    StartEarly,
 }
 
 impl InjectedFault {
     /// Every fault with its command-line name.
-    pub const ALL: [(&'static str, InjectedFault); 4] = [
+    pub const ALL: [(&'static str, InjectedFault); 5] = [
         ("never-brake", InjectedFault::NeverBrake),
         ("accept-non-finite", InjectedFault::AcceptNonFinite),
         ("no-saturation", InjectedFault::NoSaturation),
         ("any-tick", InjectedFault::AnyTick),
+        ("start-early", InjectedFault::StartEarly),
     ];
 
     /// The command-line name.

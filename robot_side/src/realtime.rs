@@ -112,7 +112,9 @@ pub fn run<H: RobotHardware>(
     hw: &mut H,
 ) -> Result<(), BodyError> {
     let mut ports = RobotSidePorts::open(&ctx.participant)?;
-    ports.wait_for_peers(cfg, &ctx.stop)?;
+    if !faults.has(InjectedFault::StartEarly) {
+        ports.wait_for_peers(cfg, &ctx.stop)?;
+    }
     if let Some(task) = hw.task_spec() {
         ports.task_tx.send(&task)?;
     }

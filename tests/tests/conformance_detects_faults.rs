@@ -51,9 +51,18 @@ fn a_driver_that_applies_any_tick_fails_the_own_tick_duty() {
 }
 
 #[test]
+fn a_driver_that_starts_before_the_controller_fails_the_start_duty() {
+    assert_caught(
+        "start-early",
+        Duty::Start,
+        "before the controller's command port existed",
+    );
+}
+
+#[test]
 fn a_sound_driver_passes_the_duty_the_faults_break() {
     // The control experiment: the same duties against the same binary without a fault.
-    for duty in [Duty::HoldThenBrake, Duty::TorqueSaturated] {
+    for duty in [Duty::Start, Duty::HoldThenBrake, Duty::TorqueSaturated] {
         if let Err(e) = check(&RobotSide::model_driver(), duty) {
             panic!("{e}");
         }

@@ -7,6 +7,7 @@ use std::path::Path;
 use std::time::Duration;
 
 use rt_controller::model::{JointVector, RobotModel};
+use services::clock::monotonic_ns;
 use services::{Instance, Participant, Receiver, Sender, ShutdownFlag, topics};
 use shared_types::{JointCommand, NUM_JOINTS, RobotState, SimControl};
 
@@ -22,6 +23,7 @@ pub struct StandInController {
     cmd_tx: Option<Sender<JointCommand>>,
     model: RobotModel,
     hold_at: Option<JointVector>,
+    opened_ns: u64,
     // Dropped last: the ports above belong to this node.
     _participant: Participant,
 }
@@ -47,6 +49,7 @@ impl StandInController {
             cmd_tx: None,
             model,
             hold_at: None,
+            opened_ns: 0,
             _participant: participant,
         })
     }
@@ -57,12 +60,19 @@ impl StandInController {
         self.state_rx
             .connect(timeout, &ShutdownFlag::never())
             .map_err(|e| e.to_string())?;
+        self.opened_ns = monotonic_ns();
         self.cmd_tx = Some(
             self._participant
                 .sender(&topics::ROBOT_COMMAND)
                 .map_err(|e| e.to_string())?,
         );
         Ok(())
+    }
+
+    /// `CLOCK_MONOTONIC` just before the command port was opened, ns: the robot side may
+    /// not start before it.
+    pub fn command_port_opened_ns(&self) -> u64 {
+        self.opened_ns
     }
 
     /// The next state, waiting at most `timeout`.

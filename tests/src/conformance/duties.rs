@@ -88,12 +88,12 @@ fn with_controller(
     })
 }
 
-/// Start: it waits for the controller before tick 0, so the first state is tick 0, seq 0.
+/// Start: it waits for the controller before tick 0, and counts states from tick 0.
 pub fn start(side: &RobotSide, tag: &str) -> Verdict {
     with_session(side, tag, |session| {
         let mut ctl = session.join()?;
         // Let it come up and find no controller for a while: it must wait, not start.
-        std::thread::sleep(Duration::from_millis(300));
+        std::thread::sleep(Duration::from_millis(500));
         if session.robot.exited().is_some() {
             return Err(session.fail_dead("ended before a controller came".to_owned()));
         }
@@ -101,11 +101,23 @@ pub fn start(side: &RobotSide, tag: &str) -> Verdict {
             return Err(session.fail_dead(format!("never opened robot/state: {e}")));
         }
         let states = session.drive(&mut ctl, 50, hold)?;
+        // The first states may be lost to this process's own slowness (the subscriber keeps
+        // four), so tick 0 is dated from the first state received: its stamp less its tick's
+        // milliseconds is tick 0's deadline or later.
         let first = &states[0];
-        if first.header.tick != 0 || first.header.seq != 0 {
+        if first.header.seq != first.header.tick {
             return Err(Verdict::Fail(format!(
-                "the first state the controller saw was tick {} (seq {}): the robot side must wait until the controller's ports exist and then start at tick 0",
+                "the first state the controller saw was tick {} with seq {}: states are counted from tick 0, one per tick",
                 first.header.tick, first.header.seq
+            )));
+        }
+        let tick0_ns = first.header.stamp_ns as i128 - first.header.tick as i128 * 1_000_000;
+        let early_ms = (ctl.command_port_opened_ns() as i128 - tick0_ns) as f64 * 1e-6;
+        // A robot side on absolute deadlines stamps state k no earlier than tick 0 + k ms, so
+        // only a start before the port existed shows here (10 ms of slack for rounding).
+        if early_ms > 10.0 {
+            return Err(Verdict::Fail(format!(
+                "tick 0 came {early_ms:.0} ms before the controller's command port existed: the robot side must wait for the controller, then start at tick 0"
             )));
         }
         all_have(
