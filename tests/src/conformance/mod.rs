@@ -128,7 +128,10 @@ impl fmt::Display for DutyFailure {
 /// Judges `duty` of `side`, repeating an attempt that could not judge it.
 pub fn check(side: &RobotSide, duty: Duty) -> Result<(), DutyFailure> {
     let stem: String = side
-        .binary
+        .program
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default()
         .chars()
         .filter(char::is_ascii_alphanumeric)
         .take(8)
@@ -175,7 +178,9 @@ pub fn assert_duty(side: &RobotSide, duty: Duty) {
 }
 
 /// One test per [`Duty`] for a robot side: `robot_side_conformance!(name, RobotSide::...)`
-/// makes a module `name` with the tests `name::start`, `name::hold_then_brake`, ...
+/// makes a module `name` with the tests `name::start`, `name::hold_then_brake`, ... The
+/// expression may also be an `Option<RobotSide>` ([`RobotSide::from_env`]): with `None` the
+/// tests say they were skipped.
 #[macro_export]
 macro_rules! robot_side_conformance {
     ($module:ident, $side:expr) => {
@@ -195,14 +200,17 @@ macro_rules! robot_side_conformance {
         mod $module {
             use $crate::conformance::{Duty, RobotSide, assert_duty};
 
-            fn side() -> RobotSide {
-                $side
+            fn side() -> Option<RobotSide> {
+                $side.into()
             }
 
             $(
                 #[test]
                 fn $test() {
-                    assert_duty(&side(), Duty::$duty);
+                    match side() {
+                        Some(side) => assert_duty(&side, Duty::$duty),
+                        None => eprintln!("skipped: no robot side given (ROBOT_SIDE_UNDER_TEST)"),
+                    }
                 }
             )+
         }

@@ -11,8 +11,8 @@ use crate::bin;
 pub struct RobotSide {
     /// How failures name it, e.g. `sim --realtime`.
     pub name: String,
-    /// The workspace binary.
-    pub binary: &'static str,
+    /// The executable.
+    pub program: PathBuf,
     /// Its flags (the suite adds `--instance` and `--report`).
     pub args: Vec<String>,
     /// The URDF of the arm it drives (the stand-in controller holds the arm with its model).
@@ -32,7 +32,7 @@ impl RobotSide {
     pub fn sim_realtime() -> Self {
         Self {
             name: "sim --realtime".to_owned(),
-            binary: "sim",
+            program: bin("sim"),
             args: strings(&[
                 "--realtime",
                 "--scenario",
@@ -50,10 +50,27 @@ impl RobotSide {
     pub fn model_driver() -> Self {
         Self {
             name: "robot_driver".to_owned(),
-            binary: "robot_driver",
+            program: bin("robot_driver"),
             args: strings(&["--peers", "rt_controller", "--duration-s", "120"]),
             urdf: shipped_urdf(),
         }
+    }
+
+    /// The robot side named by the environment, for one outside this workspace (a hardware
+    /// driver): `ROBOT_SIDE_UNDER_TEST` is its command line (the program's absolute path,
+    /// then the flags that make it wait for the controller only; split on whitespace), `ROBOT_SIDE_URDF` its
+    /// arm's URDF (default: the shipped arm). `None` when the variable is not set.
+    pub fn from_env() -> Option<Self> {
+        let line = std::env::var("ROBOT_SIDE_UNDER_TEST").ok()?;
+        let mut words = line.split_whitespace().map(str::to_owned);
+        let program = PathBuf::from(words.next()?);
+        let urdf = std::env::var_os("ROBOT_SIDE_URDF").map_or_else(shipped_urdf, PathBuf::from);
+        Some(Self {
+            name: line.clone(),
+            program,
+            args: words.collect(),
+            urdf,
+        })
     }
 
     /// The same implementation with one duty broken on purpose (`--fault NAME`).
@@ -77,7 +94,7 @@ impl RobotProcess {
         let stderr = dir.join("robot.stderr");
         let file = std::fs::File::create(&stderr)
             .map_err(|e| format!("cannot create {}: {e}", stderr.display()))?;
-        let child = Command::new(bin(side.binary))
+        let child = Command::new(&side.program)
             .args(&side.args)
             .arg("--instance")
             .arg(instance)
@@ -87,7 +104,7 @@ impl RobotProcess {
             .stdout(Stdio::null())
             .stderr(file)
             .spawn()
-            .map_err(|e| format!("cannot start {}: {e}", side.binary))?;
+            .map_err(|e| format!("cannot start {}: {e}", side.program.display()))?;
         Ok(Self {
             child,
             stderr,
