@@ -22,7 +22,7 @@ fn has(s: &RobotState, bit: u32) -> bool {
     s.status & bit != 0
 }
 
-/// Fails on the first of `states` without `bit`: "state <tick> <why>".
+/// Fails on the first of `states` without `bit`: "state TICK WHY".
 fn all_have(states: &[RobotState], bit: u32, why: &str) -> Step<()> {
     match states.iter().find(|s| !has(s, bit)) {
         Some(s) => Err(Verdict::Fail(format!("state {} {why}", s.header.tick))),

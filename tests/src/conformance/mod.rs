@@ -102,7 +102,7 @@ impl Duty {
     }
 }
 
-/// A robot side broke a duty (or the duty could not be judged in [`ATTEMPTS`] attempts).
+/// A robot side broke a duty (or the duty could not be judged in three attempts).
 #[derive(Debug, Clone)]
 pub struct DutyFailure {
     /// The implementation, e.g. `robot_driver`.

@@ -86,7 +86,7 @@ impl Session {
         }
     }
 
-    /// Fails if the robot side has exited: "exited (<status>) <when>".
+    /// Fails if the robot side has exited: "exited (STATUS) WHEN".
     pub fn alive(&mut self, when: &str) -> Step<()> {
         match self.robot.exited() {
             Some(status) => Err(Verdict::Fail(format!("exited ({status}) {when}"))),
