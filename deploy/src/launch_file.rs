@@ -27,6 +27,24 @@ pub struct LaunchFile {
     pub processes: Vec<ProcessSpec>,
 }
 
+/// Appends `args` to those of the process named `process` of `launch`, for the options
+/// `disasm run` and `disasm trials` pass on (scenario, seed, method).
+pub fn add_args(launch: &mut LaunchFile, process: &str, args: &[String]) -> anyhow::Result<()> {
+    let source = launch.source.clone();
+    let spec = launch
+        .processes
+        .iter_mut()
+        .find(|p| p.name == process)
+        .ok_or_else(|| {
+            anyhow::anyhow!(
+                "{source} has no process named '{process}' to give {}",
+                args.join(" ")
+            )
+        })?;
+    spec.args.extend_from_slice(args);
+    Ok(())
+}
+
 /// Run-wide settings.
 #[derive(Debug, Clone)]
 pub struct RunSettings {

@@ -5,3 +5,4 @@ pub mod bench_ipc;
 pub mod launch_file;
 pub mod summary;
 pub mod supervisor;
+pub mod trials;

@@ -6,7 +6,7 @@ use std::process::ExitCode;
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use deploy::bench_ipc::{self, Wakeup};
-use deploy::launch_file::LaunchFile;
+use deploy::launch_file::{LaunchFile, add_args};
 use deploy::summary::{self, RunProfile};
 use deploy::supervisor::{RunOutcome, RunResult, run_set};
 use services::machine::Machine;
@@ -28,6 +28,10 @@ enum Cmd {
     /// Start the set, supervise it until it ends, print what each process did and the
     /// latency of every hop.
     Run(RunArgs),
+    /// The paper's Figure 6: success rate and steps against the coarse pose's error, many
+    /// episodes per point, each the whole set on its own instance, several at a time.
+    /// Writes DIR/trials.csv (one row per trial), DIR/summary.json and DIR/report.md.
+    Trials(TrialsArgs),
     /// Check launch files without running them.
     Check {
         /// Launch files to check.
@@ -70,6 +74,34 @@ struct RunArgs {
     json: bool,
 }
 
+#[derive(Debug, clap::Args)]
+struct TrialsArgs {
+    /// neurosymbolic (the paper's method) or classic (its baseline).
+    #[arg(long, default_value = "neurosymbolic")]
+    method: String,
+    /// The points: standard deviations of the coarse pose's error, mm.
+    #[arg(long, value_delimiter = ',', default_values_t = [0.0, 0.5, 1.0, 2.0, 3.0, 4.0, 5.0])]
+    sigma_mm: Vec<f64>,
+    /// With an obstacle near the bolt (the obstacle scenario instead of inaccurate).
+    #[arg(long)]
+    obstacles: bool,
+    /// Trials per point.
+    #[arg(long, default_value_t = 400)]
+    trials: usize,
+    /// Seed of the first trial; trial i runs seed + i at every point.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Trials at a time (default: the machine's cores).
+    #[arg(long)]
+    jobs: Option<usize>,
+    /// Output directory.
+    #[arg(long)]
+    out: PathBuf,
+    /// Launch file; without it the built-in deploy/launch/sim.toml is used.
+    #[arg(long)]
+    launch: Option<PathBuf>,
+}
+
 #[derive(Debug, Subcommand)]
 enum BenchCmd {
     /// Bare iceoryx2 ping-pong (event and spin wake-up) against the set's tick round trip,
@@ -100,6 +132,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Cmd::Run(args) => run(&args),
+        Cmd::Trials(args) => trials(&args),
         Cmd::Check { files } => check(&files),
         Cmd::Bench {
             bench:
@@ -156,30 +189,14 @@ fn run(args: &RunArgs) -> Result<ExitCode> {
         sim_args.extend(["--seed".to_owned(), seed.to_string()]);
     }
     if !sim_args.is_empty() {
-        let sim = launch
-            .processes
-            .iter_mut()
-            .find(|p| p.name == "sim")
-            .with_context(|| {
-                format!(
-                    "{} has no process named 'sim' to give --scenario/--seed",
-                    launch.source
-                )
-            })?;
-        sim.args.extend(sim_args);
+        add_args(&mut launch, "sim", &sim_args)?;
     }
     if let Some(method) = &args.method {
-        let planner = launch
-            .processes
-            .iter_mut()
-            .find(|p| p.name == "planner")
-            .with_context(|| {
-                format!(
-                    "{} has no process named 'planner' to give --method",
-                    launch.source
-                )
-            })?;
-        planner.args.extend(["--method".to_owned(), method.clone()]);
+        add_args(
+            &mut launch,
+            "planner",
+            &["--method".to_owned(), method.clone()],
+        )?;
     }
     let (result, instance) = run_once(&launch, args.instance.as_deref(), args.reports.as_ref())?;
     let machine = Machine::detect();
@@ -217,6 +234,39 @@ fn run(args: &RunArgs) -> Result<ExitCode> {
         RunOutcome::Stopped => ExitCode::from(130),
         RunOutcome::Failed { .. } => ExitCode::FAILURE,
     })
+}
+
+fn trials(args: &TrialsArgs) -> Result<ExitCode> {
+    if !matches!(args.method.as_str(), "neurosymbolic" | "classic") {
+        anyhow::bail!("--method: neurosymbolic or classic, got '{}'", args.method);
+    }
+    if let Some(bad) = args
+        .sigma_mm
+        .iter()
+        .find(|s| !(s.is_finite() && **s >= 0.0))
+    {
+        anyhow::bail!("--sigma-mm: every value must be a finite number >= 0, got {bad}");
+    }
+    let jobs = args.jobs.unwrap_or_else(|| {
+        std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)
+    });
+    let cfg = deploy::trials::TrialsConfig {
+        method: args.method.clone(),
+        sigmas_mm: args.sigma_mm.clone(),
+        obstacles: args.obstacles,
+        trials: args.trials,
+        seed: args.seed,
+        jobs,
+        out: args.out.clone(),
+    };
+    let stop = ShutdownFlag::install().context("installing signal handlers")?;
+    let report = deploy::trials::run(&load_launch(&args.launch)?, &cfg, &stop)?;
+    println!("{report}");
+    println!(
+        "written: {}/trials.csv, summary.json, report.md",
+        args.out.display()
+    );
+    Ok(ExitCode::SUCCESS)
 }
 
 fn check(files: &[PathBuf]) -> Result<ExitCode> {

@@ -79,6 +79,10 @@ struct RunArgs {
     /// Seed of the episode: with the scenario it fixes everything.
     #[arg(long, default_value_t = 0)]
     seed: u64,
+    /// Standard deviation of the coarse pose's error, mm, instead of the scenario's
+    /// `[coarse_pose] sigma_m` (the paper's sigma; `disasm trials` sweeps it).
+    #[arg(long)]
+    sigma_mm: Option<f64>,
     /// Length (default: the scenario's), peers, start-up bound.
     #[command(flatten)]
     episode: EpisodeArgs,
@@ -161,6 +165,13 @@ fn run_process(cli: RunArgs) -> ExitCode {
             return ExitCode::from(2);
         }
     };
+    if let Some(sigma) = cli.sigma_mm {
+        if !(sigma.is_finite() && sigma >= 0.0) {
+            eprintln!("sim: --sigma-mm must be a finite number >= 0, got {sigma}");
+            return ExitCode::from(2);
+        }
+        scenario.coarse_pose.sigma_m = sigma * 1e-3;
+    }
     if let Some(urdf) = &cli.urdf {
         // Relative to where the command runs, like any path on a command line.
         scenario.arm.urdf = std::path::absolute(urdf).unwrap_or_else(|_| urdf.clone());

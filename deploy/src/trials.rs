@@ -1,0 +1,456 @@
+//! `disasm trials`: the paper's Figure 6 experiment, success rate and steps against the
+//! coarse pose's error, many episodes per point, each the whole process set on an instance
+//! of its own.
+//!
+//! Trial `i` of a point runs seed `seed + i` (the same seeds at every sigma and for both
+//! methods, so points and methods are compared on the same bolts, hex angles and noise),
+//! the `inaccurate` scenario, or `obstacle` with `--obstacles`, with the simulator's
+//! `--sigma-mm` and the planner's `--method`. Trials run in parallel, `jobs` at a time.
+//! Every trial ends: the simulator's episode budget (the scenario's 40 s of sim time) bounds
+//! it, and a trial that ends without the bolt out gets a [`FailureReason`].
+
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use serde::Serialize;
+use services::{Instance, ShutdownFlag};
+
+use crate::launch_file::LaunchFile;
+use crate::summary;
+use crate::supervisor::{RunOutcome, run_set};
+
+/// What to run.
+#[derive(Debug, Clone)]
+pub struct TrialsConfig {
+    /// `neurosymbolic` or `classic`.
+    pub method: String,
+    /// The points, mm.
+    pub sigmas_mm: Vec<f64>,
+    /// With an obstacle near the bolt (the `obstacle` scenario).
+    pub obstacles: bool,
+    /// Trials per point.
+    pub trials: usize,
+    /// Seed of trial 0.
+    pub seed: u64,
+    /// Trials at a time.
+    pub jobs: usize,
+    /// Where `trials.csv`, `summary.json` and `report.md` go.
+    pub out: PathBuf,
+}
+
+/// Why a trial did not take the bolt out.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FailureReason {
+    /// Insert never engaged the hex.
+    NoEngagement,
+    /// The socket cammed out while unscrewing.
+    CamOut,
+    /// Push left something in the clearance zone.
+    ObstacleNotCleared,
+    /// A primitive ran out of time.
+    PrimitiveTimeout,
+    /// The bolt did not break loose.
+    SeizedBolt,
+    /// Perception misled the primitive (Mate left a residual, or lost the head).
+    PerceptionWrong,
+    /// The controller's safety layer stopped the arm.
+    SafetyStop,
+    /// The episode's sim-time budget ran out with the planner still at work.
+    Budget,
+    /// A process of the set failed.
+    ProcessFailed,
+}
+
+impl FailureReason {
+    fn as_str(self) -> &'static str {
+        match self {
+            FailureReason::NoEngagement => "no_engagement",
+            FailureReason::CamOut => "cam_out",
+            FailureReason::ObstacleNotCleared => "obstacle_not_cleared",
+            FailureReason::PrimitiveTimeout => "primitive_timeout",
+            FailureReason::SeizedBolt => "seized_bolt",
+            FailureReason::PerceptionWrong => "perception_wrong",
+            FailureReason::SafetyStop => "safety_stop",
+            FailureReason::Budget => "budget",
+            FailureReason::ProcessFailed => "process_failed",
+        }
+    }
+
+    /// The reason a primitive's outcome (as the planner records it) stands for.
+    fn of_outcome(outcome: &str) -> Option<Self> {
+        Some(match outcome {
+            "NoEngagement" => FailureReason::NoEngagement,
+            "CamOut" => FailureReason::CamOut,
+            "ObstacleNotCleared" => FailureReason::ObstacleNotCleared,
+            "Timeout" => FailureReason::PrimitiveTimeout,
+            "Seized" => FailureReason::SeizedBolt,
+            "ResidualTooLarge" | "TargetNotSeen" => FailureReason::PerceptionWrong,
+            "SafetyStop" => FailureReason::SafetyStop,
+            _ => return None,
+        })
+    }
+}
+
+/// One row of `trials.csv`.
+#[derive(Debug, Clone, Serialize)]
+pub struct TrialRow {
+    /// `neurosymbolic` or `classic`.
+    pub method: String,
+    /// The point.
+    pub sigma_mm: f64,
+    /// With an obstacle.
+    pub obstacles: bool,
+    /// The episode's seed.
+    pub seed: u64,
+    /// The bolt came out and the planner finished.
+    pub success: bool,
+    /// Primitives executed.
+    pub steps: usize,
+    /// Why not, for a failed trial.
+    pub failure_reason: Option<FailureReason>,
+    /// Largest spindle torque of any Insert, Nm (0 without one).
+    pub max_insert_torque_nm: f64,
+    /// The episode's length on the robot's clock, s.
+    pub sim_s: f64,
+    /// Its wall time, s.
+    pub wall_s: f64,
+}
+
+/// The result of one point: what `summary.json` holds per sigma.
+#[derive(Debug, Clone, Serialize)]
+pub struct PointSummary {
+    /// The point.
+    pub sigma_mm: f64,
+    /// Trials.
+    pub trials: usize,
+    /// Successful trials.
+    pub successes: usize,
+    /// `successes / trials`.
+    pub success_rate: f64,
+    /// Mean steps over all trials.
+    pub mean_steps: f64,
+    /// Mean steps over the successful trials.
+    pub mean_steps_success: f64,
+    /// Largest Insert torque of any trial, Nm.
+    pub max_insert_torque_nm: f64,
+    /// Failed trials per reason.
+    pub failures: std::collections::BTreeMap<&'static str, usize>,
+}
+
+fn launch_for(
+    base: &LaunchFile,
+    cfg: &TrialsConfig,
+    sigma_mm: f64,
+    seed: u64,
+) -> Result<LaunchFile> {
+    let scenario = if cfg.obstacles {
+        "obstacle"
+    } else {
+        "inaccurate"
+    };
+    let mut launch = base.clone();
+    crate::launch_file::add_args(
+        &mut launch,
+        "sim",
+        &[
+            "--scenario".into(),
+            scenario.into(),
+            "--seed".into(),
+            seed.to_string(),
+            "--sigma-mm".into(),
+            sigma_mm.to_string(),
+        ],
+    )?;
+    crate::launch_file::add_args(
+        &mut launch,
+        "planner",
+        &["--method".into(), cfg.method.clone()],
+    )?;
+    Ok(launch)
+}
+
+/// Runs one trial on its own instance.
+fn run_trial(
+    launch: &LaunchFile,
+    cfg: &TrialsConfig,
+    sigma_mm: f64,
+    seed: u64,
+    index: usize,
+    stop: &ShutdownFlag,
+) -> Result<TrialRow> {
+    let name = format!("trial-{}-{index}", std::process::id());
+    let instance = Instance::new(&name)?;
+    let dir = std::env::temp_dir().join(format!("disasm-{name}"));
+    let t0 = Instant::now();
+    let result = run_set(launch, &instance, &dir, stop);
+    let _ = std::fs::remove_dir_all(&dir);
+    let result = result?;
+    let wall_s = t0.elapsed().as_secs_f64();
+    let episode = summary::episode(&result.reports, &result.robot_side);
+    let mut row = TrialRow {
+        method: cfg.method.clone(),
+        sigma_mm,
+        obstacles: cfg.obstacles,
+        seed,
+        success: false,
+        steps: 0,
+        failure_reason: Some(FailureReason::ProcessFailed),
+        max_insert_torque_nm: 0.0,
+        sim_s: 0.0,
+        wall_s,
+    };
+    let (Some(e), RunOutcome::Completed) = (episode, &result.outcome) else {
+        return Ok(row);
+    };
+    row.steps = e.steps.len();
+    row.sim_s = e.sim_s;
+    row.max_insert_torque_nm = e
+        .steps
+        .iter()
+        .filter(|s| s["primitive"] == "Insert")
+        .filter_map(|s| s["max_spindle_torque_nm"].as_f64())
+        .fold(0.0, f64::max);
+    row.success = e.bolts_out >= 1 && e.planner == "done";
+    row.failure_reason = if row.success {
+        None
+    } else {
+        // The last failed primitive says why; without one the budget ran out.
+        Some(
+            e.steps
+                .iter()
+                .rev()
+                .filter_map(|s| s["outcome"].as_str().and_then(FailureReason::of_outcome))
+                .next()
+                .unwrap_or(FailureReason::Budget),
+        )
+    };
+    Ok(row)
+}
+
+fn summarise(sigma_mm: f64, rows: &[&TrialRow]) -> PointSummary {
+    let n = rows.len();
+    let ok: Vec<_> = rows.iter().filter(|r| r.success).collect();
+    let mean = |v: &mut dyn Iterator<Item = usize>, k: usize| {
+        if k == 0 {
+            0.0
+        } else {
+            v.sum::<usize>() as f64 / k as f64
+        }
+    };
+    let mut failures = std::collections::BTreeMap::new();
+    for r in rows {
+        if let Some(f) = r.failure_reason {
+            *failures.entry(f.as_str()).or_insert(0) += 1;
+        }
+    }
+    PointSummary {
+        sigma_mm,
+        trials: n,
+        successes: ok.len(),
+        success_rate: if n == 0 {
+            0.0
+        } else {
+            ok.len() as f64 / n as f64
+        },
+        mean_steps: mean(&mut rows.iter().map(|r| r.steps), n),
+        mean_steps_success: mean(&mut ok.iter().map(|r| r.steps), ok.len()),
+        max_insert_torque_nm: rows
+            .iter()
+            .map(|r| r.max_insert_torque_nm)
+            .fold(0.0, f64::max),
+        failures,
+    }
+}
+
+fn write_csv(path: &Path, rows: &[TrialRow]) -> Result<()> {
+    let mut out = String::from(
+        "method,sigma_mm,obstacles,seed,success,steps,failure_reason,max_insert_torque_nm,sim_s,wall_s\n",
+    );
+    for r in rows {
+        out.push_str(&format!(
+            "{},{},{},{},{},{},{},{:.3},{:.3},{:.3}\n",
+            r.method,
+            r.sigma_mm,
+            r.obstacles,
+            r.seed,
+            r.success,
+            r.steps,
+            r.failure_reason.map_or("", FailureReason::as_str),
+            r.max_insert_torque_nm,
+            r.sim_s,
+            r.wall_s
+        ));
+    }
+    std::fs::write(path, out).with_context(|| format!("writing {}", path.display()))
+}
+
+fn report(cfg: &TrialsConfig, points: &[PointSummary], wall_s: f64) -> String {
+    let mut out = format!(
+        "# Trials: {} {} obstacles\n\n{} trials per point, seeds {}..{}, {} at a time, {:.0} s wall.\n\n",
+        cfg.method,
+        if cfg.obstacles { "with" } else { "without" },
+        cfg.trials,
+        cfg.seed,
+        cfg.seed + cfg.trials as u64,
+        cfg.jobs,
+        wall_s
+    );
+    out.push_str("| sigma (mm) | success | mean steps | mean steps (successes) | max Insert torque (Nm) | failures |\n");
+    out.push_str("| --- | --- | --- | --- | --- | --- |\n");
+    for p in points {
+        let failures: Vec<String> = p.failures.iter().map(|(k, v)| format!("{k} {v}")).collect();
+        out.push_str(&format!(
+            "| {} | {:.1} % ({}/{}) | {:.2} | {:.2} | {:.2} | {} |\n",
+            p.sigma_mm,
+            100.0 * p.success_rate,
+            p.successes,
+            p.trials,
+            p.mean_steps,
+            p.mean_steps_success,
+            p.max_insert_torque_nm,
+            if failures.is_empty() {
+                "none".into()
+            } else {
+                failures.join(", ")
+            }
+        ));
+    }
+    out
+}
+
+/// Runs every trial of `cfg` on `base`, writes `trials.csv`, `summary.json` and `report.md`
+/// into `cfg.out`, and returns the report.
+pub fn run(base: &LaunchFile, cfg: &TrialsConfig, stop: &ShutdownFlag) -> Result<String> {
+    std::fs::create_dir_all(&cfg.out).with_context(|| format!("creating {}", cfg.out.display()))?;
+    let work = cfg
+        .sigmas_mm
+        .iter()
+        .flat_map(|&s| (0..cfg.trials).map(move |i| (s, cfg.seed + i as u64)))
+        .map(|(s, seed)| Ok((s, seed, launch_for(base, cfg, s, seed)?)))
+        .collect::<Result<Vec<_>>>()?;
+    let next = AtomicUsize::new(0);
+    let done = AtomicUsize::new(0);
+    let rows: Mutex<Vec<Option<Result<TrialRow>>>> =
+        Mutex::new((0..work.len()).map(|_| None).collect());
+    let t0 = Instant::now();
+    std::thread::scope(|scope| {
+        for _ in 0..cfg.jobs.max(1) {
+            scope.spawn(|| {
+                loop {
+                    let k = next.fetch_add(1, Ordering::Relaxed);
+                    if k >= work.len() || stop.is_requested() {
+                        break;
+                    }
+                    let (sigma, seed, launch) = &work[k];
+                    let row = run_trial(launch, cfg, *sigma, *seed, k, stop);
+                    if let Ok(mut rows) = rows.lock() {
+                        rows[k] = Some(row);
+                    }
+                    let n = done.fetch_add(1, Ordering::Relaxed) + 1;
+                    progress(n, work.len(), t0.elapsed().as_secs_f64());
+                }
+            });
+        }
+    });
+    eprintln!();
+    let rows: Vec<TrialRow> = rows
+        .into_inner()
+        .map_err(|_| anyhow::anyhow!("a trial worker panicked"))?
+        .into_iter()
+        .flatten()
+        .collect::<Result<_>>()?;
+    if rows.len() < work.len() {
+        anyhow::bail!("stopped after {} of {} trials", rows.len(), work.len());
+    }
+    let wall_s = t0.elapsed().as_secs_f64();
+    let points: Vec<PointSummary> = cfg
+        .sigmas_mm
+        .iter()
+        .map(|&s| {
+            summarise(
+                s,
+                &rows.iter().filter(|r| r.sigma_mm == s).collect::<Vec<_>>(),
+            )
+        })
+        .collect();
+    write_csv(&cfg.out.join("trials.csv"), &rows)?;
+    let summary = serde_json::json!({
+        "method": cfg.method, "obstacles": cfg.obstacles, "trials": cfg.trials,
+        "seed": cfg.seed, "jobs": cfg.jobs, "wall_s": wall_s, "points": points,
+    });
+    let path = cfg.out.join("summary.json");
+    std::fs::write(&path, serde_json::to_string_pretty(&summary)? + "\n")
+        .with_context(|| format!("writing {}", path.display()))?;
+    let text = report(cfg, &points, wall_s);
+    let path = cfg.out.join("report.md");
+    std::fs::write(&path, &text).with_context(|| format!("writing {}", path.display()))?;
+    Ok(text)
+}
+
+/// One line on stderr, rewritten in place: trials done, of how many, and the time left.
+fn progress(done: usize, total: usize, elapsed_s: f64) {
+    let width = 30;
+    let filled = width * done / total.max(1);
+    let eta = elapsed_s / done.max(1) as f64 * (total - done) as f64;
+    let mut err = std::io::stderr().lock();
+    let _ = write!(
+        err,
+        "\rtrials [{}{}] {done}/{total}, {elapsed_s:.0} s, about {eta:.0} s left ",
+        "#".repeat(filled),
+        "-".repeat(width - filled)
+    );
+    let _ = err.flush();
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn failed_primitives_name_the_reason_and_unknown_outcomes_do_not() {
+        assert_eq!(
+            FailureReason::of_outcome("NoEngagement"),
+            Some(FailureReason::NoEngagement)
+        );
+        assert_eq!(
+            FailureReason::of_outcome("ResidualTooLarge"),
+            Some(FailureReason::PerceptionWrong)
+        );
+        assert_eq!(FailureReason::of_outcome("Succeeded"), None);
+        assert_eq!(FailureReason::of_outcome("Preempted"), None);
+    }
+
+    #[test]
+    fn a_point_counts_its_successes_steps_and_reasons() {
+        let row = |success: bool, steps: usize, reason| TrialRow {
+            method: "classic".into(),
+            sigma_mm: 2.0,
+            obstacles: false,
+            seed: 0,
+            success,
+            steps,
+            failure_reason: reason,
+            max_insert_torque_nm: if success { 4.9 } else { 3.0 },
+            sim_s: 1.0,
+            wall_s: 1.0,
+        };
+        let rows = [
+            row(true, 3, None),
+            row(true, 4, None),
+            row(false, 5, Some(FailureReason::NoEngagement)),
+            row(false, 5, Some(FailureReason::NoEngagement)),
+        ];
+        let p = summarise(2.0, &rows.iter().collect::<Vec<_>>());
+        assert_eq!((p.trials, p.successes), (4, 2));
+        assert!((p.success_rate - 0.5).abs() < 1e-12);
+        assert!((p.mean_steps - 4.25).abs() < 1e-12);
+        assert!((p.mean_steps_success - 3.5).abs() < 1e-12);
+        assert_eq!(p.failures.get("no_engagement"), Some(&2));
+        assert!((p.max_insert_torque_nm - 4.9).abs() < 1e-12);
+    }
+}
