@@ -1,5 +1,5 @@
-//! `target_aim` and `target_clear` as probabilities from the wrist image's geometry, for as
-//! long as no trained classifier is loaded.
+//! `target_aim` and `target_clear` as probabilities from the wrist image's geometry: the
+//! baseline `perception eval` scores the neural predicates against.
 //!
 //! The bolt offset and the obstacle boxes come with one-sigma uncertainties, so each predicate
 //! has a probability under a Gaussian error model: `target_aim` is the probability that the
