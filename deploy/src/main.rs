@@ -68,6 +68,10 @@ struct RunArgs {
     /// How the planner decides: neurosymbolic (the paper's) or classic (its baseline).
     #[arg(long)]
     method: Option<String>,
+    /// Standard deviation of the coarse pose's error, mm (the simulator's; a trial of
+    /// `disasm trials` is `run --scenario S --seed N --sigma-mm X --method M`).
+    #[arg(long)]
+    sigma_mm: Option<f64>,
     /// Print the episode (executed primitives, verdict, timing) as one JSON object instead
     /// of the tables.
     #[arg(long)]
@@ -187,6 +191,9 @@ fn run(args: &RunArgs) -> Result<ExitCode> {
     }
     if let Some(seed) = args.seed {
         sim_args.extend(["--seed".to_owned(), seed.to_string()]);
+    }
+    if let Some(sigma) = args.sigma_mm {
+        sim_args.extend(["--sigma-mm".to_owned(), sigma.to_string()]);
     }
     if !sim_args.is_empty() {
         add_args(&mut launch, "sim", &sim_args)?;

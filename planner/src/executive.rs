@@ -310,8 +310,13 @@ impl Executive {
             {
                 return Ok(Some(Decision::Finish(PlanState::Failed)));
             }
-            if kind == PrimitiveKind::Disassemble {
-                // Cammed out: the socket is off the head; start over from above it.
+            // Start over from above the bolt where the failure left the wrist camera without
+            // a view to plan on: cammed out (the socket is off the head), an Insert that did
+            // not engage (the socket sits low beside the head), a Mate that lost the head.
+            if kind == PrimitiveKind::Disassemble
+                || kind == PrimitiveKind::Insert
+                || outcome == PrimitiveOutcome::TargetNotSeen
+            {
                 f.cramped = false;
                 f.above = false;
             }

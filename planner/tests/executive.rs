@@ -161,9 +161,18 @@ fn a_failing_insert_is_replanned_then_given_up_after_the_retry_bound() {
             .unwrap();
         failures += 1;
         match d {
-            Decision::Dispatch(next) => {
-                assert_eq!(next.kind(), Ok(PrimitiveKind::Insert));
-                g = next;
+            Decision::Dispatch(back) => {
+                // Back above the bolt first, then the Insert again.
+                assert_eq!(back.kind(), Ok(PrimitiveKind::Approach));
+                g = goal(
+                    e.on_result(
+                        &result(&back, PrimitiveOutcome::Succeeded),
+                        &belief(2, 0.95, 0.97),
+                    )
+                    .unwrap()
+                    .unwrap(),
+                );
+                assert_eq!(g.kind(), Ok(PrimitiveKind::Insert));
             }
             Decision::Finish(state) => {
                 assert_eq!(state, PlanState::Failed);
@@ -219,4 +228,42 @@ fn the_classic_baseline_trusts_the_coarse_pose_whatever_perception_says() {
     }
     use PrimitiveKind::*;
     assert_eq!(kinds, [Approach, Insert, Disassemble], "no Mate, no Push");
+}
+
+#[test]
+fn an_insert_that_did_not_engage_or_a_mate_that_lost_the_head_starts_over_from_above() {
+    let next = |e: &mut Executive, g: &PrimitiveGoal, outcome, b: PredicateBelief| {
+        goal(e.on_result(&result(g, outcome), &b).unwrap().unwrap())
+    };
+    let mut e = executive();
+    let approach = goal(e.start(&belief(0, 0.9, 0.97)).unwrap());
+    let insert = next(
+        &mut e,
+        &approach,
+        PrimitiveOutcome::Succeeded,
+        belief(1, 0.9, 0.97),
+    );
+    assert_eq!(insert.kind(), Ok(PrimitiveKind::Insert));
+    // The socket sits low beside the head: back to the hover pose before anything else.
+    let back = next(
+        &mut e,
+        &insert,
+        PrimitiveOutcome::NoEngagement,
+        belief(2, 0.2, 0.97),
+    );
+    assert_eq!(back.kind(), Ok(PrimitiveKind::Approach));
+    let mate = next(
+        &mut e,
+        &back,
+        PrimitiveOutcome::Succeeded,
+        belief(3, 0.2, 0.97),
+    );
+    assert_eq!(mate.kind(), Ok(PrimitiveKind::Mate));
+    let again = next(
+        &mut e,
+        &mate,
+        PrimitiveOutcome::TargetNotSeen,
+        belief(4, 0.2, 0.97),
+    );
+    assert_eq!(again.kind(), Ok(PrimitiveKind::Approach));
 }
