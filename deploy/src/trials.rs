@@ -289,7 +289,7 @@ fn write_csv(path: &Path, rows: &[TrialRow]) -> Result<()> {
     std::fs::write(path, out).with_context(|| format!("writing {}", path.display()))
 }
 
-fn report(cfg: &TrialsConfig, points: &[PointSummary], wall_s: f64) -> String {
+fn report(cfg: &TrialsConfig, points: &[PointSummary], rows: &[TrialRow], wall_s: f64) -> String {
     let mut out = format!(
         "# Trials: {} {} obstacles\n\n{} trials per point, seeds {}..{}, {} at a time, {:.0} s wall.\n\n",
         cfg.method,
@@ -320,8 +320,37 @@ fn report(cfg: &TrialsConfig, points: &[PointSummary], wall_s: f64) -> String {
             }
         ));
     }
+    let failed: Vec<&TrialRow> = rows.iter().filter(|r| !r.success).collect();
+    if !failed.is_empty() {
+        out.push_str("\nFailed trials, each reproduced by its command:\n\n");
+        let scenario = if cfg.obstacles {
+            "obstacle"
+        } else {
+            "inaccurate"
+        };
+        for r in failed.iter().take(MAX_LISTED_FAILURES) {
+            out.push_str(&format!(
+                "- sigma {} mm, seed {}: {} after {} steps: \
+                 `disasm run --scenario {scenario} --seed {} --sigma-mm {} --method {}`\n",
+                r.sigma_mm,
+                r.seed,
+                r.failure_reason.map_or("?", FailureReason::as_str),
+                r.steps,
+                r.seed,
+                r.sigma_mm,
+                r.method
+            ));
+        }
+        if failed.len() > MAX_LISTED_FAILURES {
+            let more = failed.len() - MAX_LISTED_FAILURES;
+            out.push_str(&format!("- and {more} more (trials.csv has them all)\n"));
+        }
+    }
     out
 }
+
+/// Failed trials the report lists with their command.
+const MAX_LISTED_FAILURES: usize = 20;
 
 /// Runs every trial of `cfg` on `base`, writes `trials.csv`, `summary.json` and `report.md`
 /// into `cfg.out`, and returns the report.
@@ -386,7 +415,7 @@ pub fn run(base: &LaunchFile, cfg: &TrialsConfig, stop: &ShutdownFlag) -> Result
     let path = cfg.out.join("summary.json");
     std::fs::write(&path, serde_json::to_string_pretty(&summary)? + "\n")
         .with_context(|| format!("writing {}", path.display()))?;
-    let text = report(cfg, &points, wall_s);
+    let text = report(cfg, &points, &rows, wall_s);
     let path = cfg.out.join("report.md");
     std::fs::write(&path, &text).with_context(|| format!("writing {}", path.display()))?;
     Ok(text)

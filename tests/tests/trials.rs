@@ -35,6 +35,16 @@ fn trials(method: &str, dir: &std::path::Path) -> Vec<Vec<String>> {
     let done = run.finish(WATCHDOG);
     assert!(done.status.success(), "{method}:\n{}", done.stderr);
     assert!(done.stdout.contains("| sigma (mm) |"), "{}", done.stdout);
+    if method == "classic" {
+        // Every failure with the command that reproduces it.
+        assert!(
+            done.stdout.contains(
+                "`disasm run --scenario inaccurate --seed 10 --sigma-mm 5 --method classic`"
+            ),
+            "{}",
+            done.stdout
+        );
+    }
     for file in ["summary.json", "report.md"] {
         assert!(out.join(file).is_file(), "{method}: no {file}");
     }
