@@ -11,7 +11,7 @@
 use std::time::Instant;
 
 use glamx::DVec3;
-use perception::geometry::{CameraMount, GeometryConfig, WristGeometry};
+use perception::geometry::WristGeometry;
 use shared_types::{CameraId, DepthFrame};
 use sim::noise::NoiseSpec;
 use sim::rng::{Rng, Stream};
@@ -33,13 +33,12 @@ fn main() {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     let base = Scenario::from_file(&root.join("sim/scenarios/accurate.toml")).unwrap();
     let model = sim::ArmModel::from_file(&base.urdf_path(), &base.load_options()).unwrap();
-    let mount = CameraMount::from_urdf(
+    let mut est = WristGeometry::from_urdf(
         &root.join("sim/assets/xmate7.urdf"),
         "wrist_camera",
         "tool_tip",
     )
     .unwrap();
-    let mut est = WristGeometry::new(mount, GeometryConfig::default());
     let mut frame = Box::new(DepthFrame::empty(CameraId::Wrist, 1, 1).unwrap());
     println!("{n} poses; lateral error of the bolt offset, mm; |error| / reported sigma");
     for size in sizes {

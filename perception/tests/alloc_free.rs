@@ -12,7 +12,7 @@ use std::cell::Cell;
 use std::path::Path;
 
 use perception::frame_loop::belief_for_frame;
-use perception::geometry::{CameraMount, GeometryConfig, WristGeometry};
+use perception::geometry::WristGeometry;
 use perception::neural::NeuralPredicates;
 use shared_types::{CameraId, DepthFrame, PredicateBelief, belief_flags};
 use sim::obstacles::ObstacleKind;
@@ -83,13 +83,12 @@ fn the_geometry_allocates_nothing_and_the_nets_do_not_grow_memory() {
             frames.push(f);
         }
     }
-    let mount = CameraMount::from_urdf(
+    let mut est = WristGeometry::from_urdf(
         &root.join("sim/assets/xmate7.urdf"),
         "wrist_camera",
         "tool_tip",
     )
     .unwrap();
-    let mut est = WristGeometry::new(mount, GeometryConfig::default());
     let mut nets = NeuralPredicates::load(&root.join("perception/models")).unwrap();
     // Warm-up: the first runs size tract's buffers.
     for f in &frames {
