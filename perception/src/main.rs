@@ -122,7 +122,7 @@ fn write_pillars(data: &Dataset, geometry: &mut WristGeometry) -> Result<String,
     }
     let path = data.dir.join("pillars.npy");
     let shape = [data.labels.len(), SHAPE[1], SHAPE[2], SHAPE[3]];
-    perception::dataset::write_npy_f32(&path, &shape, &all)
+    shared_types::dataset::write_npy_f32(&path, &shape, &all)
         .map_err(|e| format!("{}: {e}", path.display()))?;
     let json = data.dir.join("pillars.json");
     std::fs::write(

@@ -43,7 +43,7 @@ use std::path::{Path, PathBuf};
 
 use glamx::{DPose3, DQuat, DVec3};
 use serde::Serialize;
-use shared_types::dataset::DatasetMeta;
+use shared_types::dataset::{DatasetMeta, write_npy_f32};
 use shared_types::{CameraId, DepthFrame, JointCommand, NUM_JOINTS};
 
 use crate::nutrunner::NutrunnerSpec;
@@ -440,25 +440,6 @@ fn relative_pose(frame: &DPose3, pose: &shared_types::Pose) -> shared_types::Pos
     }
 }
 
-/// Writes `data` (row-major, `height` x `width`) as a NumPy 1.0 `.npy` file of
-/// little-endian `float32`.
-pub fn write_npy(path: &Path, width: u32, height: u32, data: &[f32]) -> std::io::Result<()> {
-    let mut header =
-        format!("{{'descr': '<f4', 'fortran_order': False, 'shape': ({height}, {width}), }}");
-    // Magic (6) + version (2) + length (2) + header + '\n', padded to a multiple of 64.
-    let total = 10 + header.len() + 1;
-    header.push_str(&" ".repeat(total.next_multiple_of(64) - total));
-    header.push('\n');
-    let mut out = Vec::with_capacity(10 + header.len() + 4 * data.len());
-    out.extend_from_slice(b"\x93NUMPY\x01\x00");
-    out.extend_from_slice(&(header.len() as u16).to_le_bytes());
-    out.extend_from_slice(header.as_bytes());
-    for v in data {
-        out.extend_from_slice(&v.to_le_bytes());
-    }
-    std::fs::write(path, out)
-}
-
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> DatasetError + '_ {
     move |source| DatasetError::Io {
         path: path.to_path_buf(),
@@ -514,7 +495,8 @@ pub fn generate(
                         )?;
                         let path = images.join(format!("{index:06}.npy"));
                         let px = frame.pixels().unwrap_or(&[]);
-                        write_npy(&path, frame.width, frame.height, px).map_err(io(&path))?;
+                        let shape = [frame.height as usize, frame.width as usize];
+                        write_npy_f32(&path, &shape, px).map_err(io(&path))?;
                         let settled = label.obstacles.iter().any(|o| o.settled);
                         out.push((label, settled));
                         let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
