@@ -79,7 +79,7 @@ pub enum ModelError {
     /// A net failed on a frame, or gave something that is not a probability.
     #[error("{predicate} on the frame of tick {tick}: {reason}")]
     Run {
-        /// The predicate.
+        /// The predicate (or "the pillar grid", the input both share).
         predicate: &'static str,
         /// The frame's tick.
         tick: u64,
@@ -124,17 +124,16 @@ impl PredicateNet {
         Ok(Self { name, state })
     }
 
-    /// `p_true` of this predicate on `input` (`INPUT_SHAPE` floats).
-    fn run(&mut self, tick: u64, input: &[f32]) -> Result<f32, ModelError> {
+    /// `p_true` of this predicate on `input` (an `INPUT_SHAPE` tensor).
+    fn run(&mut self, tick: u64, input: &TValue) -> Result<f32, ModelError> {
         let err = |reason: String| ModelError::Run {
             predicate: self.name,
             tick,
             reason,
         };
-        let input = Tensor::from_shape(&INPUT_SHAPE, input).map_err(|e| err(format!("{e:#}")))?;
         let outputs = self
             .state
-            .run(tvec!(input.into()))
+            .run(tvec!(input.clone()))
             .map_err(|e| err(format!("{e:#}")))?;
         let view = outputs
             .first()
@@ -259,10 +258,17 @@ impl NeuralPredicates {
         if !self.grid.build(geometry) {
             return Err(ModelError::NoPackTop { tick });
         }
-        let input = self.grid.as_slice();
+        // One tensor for both nets (a `TValue` is shared, not copied).
+        let input: TValue = Tensor::from_shape(&INPUT_SHAPE, self.grid.as_slice())
+            .map_err(|e| ModelError::Run {
+                predicate: "the pillar grid",
+                tick,
+                reason: format!("{e:#}"),
+            })?
+            .into();
         Ok(PredicateProbabilities {
-            aim: self.aim.run(tick, input)?,
-            clear: self.clear.run(tick, input)?,
+            aim: self.aim.run(tick, &input)?,
+            clear: self.clear.run(tick, &input)?,
         })
     }
 
