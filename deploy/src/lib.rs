@@ -2,7 +2,9 @@
 //! cleanly, and reports what each process did and how long every hop took.
 
 pub mod bench_ipc;
+pub mod figure6;
 pub mod launch_file;
+pub mod plot;
 pub mod summary;
 pub mod supervisor;
 pub mod trials;

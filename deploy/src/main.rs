@@ -32,6 +32,10 @@ enum Cmd {
     /// episodes per point, each the whole set on its own instance, several at a time.
     /// Writes DIR/trials.csv (one row per trial), DIR/summary.json and DIR/report.md.
     Trials(TrialsArgs),
+    /// The paper's Figure 6 (a) to (d) in one command: `trials` for both methods, without
+    /// and with obstacles, on the same seeds. Writes DIR/report.md (the table), the charts,
+    /// DIR/trials.csv with every trial, and each configuration's own output in DIR/<config>/.
+    Figure6(Figure6Args),
     /// Check launch files without running them.
     Check {
         /// Launch files to check.
@@ -106,6 +110,28 @@ struct TrialsArgs {
     launch: Option<PathBuf>,
 }
 
+#[derive(Debug, clap::Args)]
+struct Figure6Args {
+    /// The points: standard deviations of the coarse pose's error, mm.
+    #[arg(long, value_delimiter = ',', default_values_t = [0.0, 0.5, 1.0, 2.0, 3.0, 4.0, 5.0])]
+    sigma_mm: Vec<f64>,
+    /// Trials per point.
+    #[arg(long, default_value_t = 400)]
+    trials: usize,
+    /// Seed of the first trial; trial i runs seed + i at every point.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Trials at a time (default: the machine's cores).
+    #[arg(long)]
+    jobs: Option<usize>,
+    /// Output directory.
+    #[arg(long)]
+    out: PathBuf,
+    /// Launch file; without it the built-in deploy/launch/sim.toml is used.
+    #[arg(long)]
+    launch: Option<PathBuf>,
+}
+
 #[derive(Debug, Subcommand)]
 enum BenchCmd {
     /// Bare iceoryx2 ping-pong (event and spin wake-up) against the set's tick round trip,
@@ -137,6 +163,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Cmd::Run(args) => run(&args),
         Cmd::Trials(args) => trials(&args),
+        Cmd::Figure6(args) => figure6(&args),
         Cmd::Check { files } => check(&files),
         Cmd::Bench {
             bench:
@@ -243,34 +270,52 @@ fn run(args: &RunArgs) -> Result<ExitCode> {
     })
 }
 
+/// The sweep's points, checked; and the jobs, by default one per core.
+fn points_and_jobs(sigma_mm: &[f64], jobs: Option<usize>) -> Result<usize> {
+    if let Some(bad) = sigma_mm.iter().find(|s| !(s.is_finite() && **s >= 0.0)) {
+        anyhow::bail!("--sigma-mm: every value must be a finite number >= 0, got {bad}");
+    }
+    Ok(jobs.unwrap_or_else(|| {
+        std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)
+    }))
+}
+
 fn trials(args: &TrialsArgs) -> Result<ExitCode> {
     if !matches!(args.method.as_str(), "neurosymbolic" | "classic") {
         anyhow::bail!("--method: neurosymbolic or classic, got '{}'", args.method);
     }
-    if let Some(bad) = args
-        .sigma_mm
-        .iter()
-        .find(|s| !(s.is_finite() && **s >= 0.0))
-    {
-        anyhow::bail!("--sigma-mm: every value must be a finite number >= 0, got {bad}");
-    }
-    let jobs = args.jobs.unwrap_or_else(|| {
-        std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)
-    });
     let cfg = deploy::trials::TrialsConfig {
         method: args.method.clone(),
         sigmas_mm: args.sigma_mm.clone(),
         obstacles: args.obstacles,
         trials: args.trials,
         seed: args.seed,
-        jobs,
+        jobs: points_and_jobs(&args.sigma_mm, args.jobs)?,
         out: args.out.clone(),
     };
     let stop = ShutdownFlag::install().context("installing signal handlers")?;
-    let report = deploy::trials::run(&load_launch(&args.launch)?, &cfg, &stop)?;
-    println!("{report}");
+    let outcome = deploy::trials::run(&load_launch(&args.launch)?, &cfg, &stop)?;
+    println!("{}", outcome.report);
     println!(
         "written: {}/trials.csv, summary.json, report.md",
+        args.out.display()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+fn figure6(args: &Figure6Args) -> Result<ExitCode> {
+    let cfg = deploy::figure6::FigureConfig {
+        sigmas_mm: args.sigma_mm.clone(),
+        trials: args.trials,
+        seed: args.seed,
+        jobs: points_and_jobs(&args.sigma_mm, args.jobs)?,
+        out: args.out.clone(),
+    };
+    let stop = ShutdownFlag::install().context("installing signal handlers")?;
+    let report = deploy::figure6::run(&load_launch(&args.launch)?, &cfg, &stop)?;
+    println!("{report}");
+    println!(
+        "written: {}/report.md, trials.csv, summary.json, the charts",
         args.out.display()
     );
     Ok(ExitCode::SUCCESS)

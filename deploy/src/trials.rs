@@ -267,7 +267,7 @@ fn summarise(sigma_mm: f64, rows: &[&TrialRow]) -> PointSummary {
     }
 }
 
-fn write_csv(path: &Path, rows: &[TrialRow]) -> Result<()> {
+pub(crate) fn write_csv(path: &Path, rows: &[TrialRow]) -> Result<()> {
     let mut out = String::from(
         "method,sigma_mm,obstacles,seed,success,steps,failure_reason,max_insert_torque_nm,sim_s,wall_s\n",
     );
@@ -352,9 +352,72 @@ fn report(cfg: &TrialsConfig, points: &[PointSummary], rows: &[TrialRow], wall_s
 /// Failed trials the report lists with their command.
 const MAX_LISTED_FAILURES: usize = 20;
 
-/// Runs every trial of `cfg` on `base`, writes `trials.csv`, `summary.json` and `report.md`
-/// into `cfg.out`, and returns the report.
-pub fn run(base: &LaunchFile, cfg: &TrialsConfig, stop: &ShutdownFlag) -> Result<String> {
+/// What a run of trials gave.
+#[derive(Debug, Clone)]
+pub struct TrialsOutcome {
+    /// One per trial, in the order of the points and seeds.
+    pub rows: Vec<TrialRow>,
+    /// One per sigma, in the order given.
+    pub points: Vec<PointSummary>,
+    /// The markdown report.
+    pub report: String,
+}
+
+/// The success-rate and mean-steps charts of `series` (a line each), into `dir` as
+/// `{prefix}success.png` and `{prefix}steps.png`; the markdown line that names them, or
+/// says why there are none.
+pub fn draw_charts(
+    dir: &Path,
+    prefix: &str,
+    titles: [&str; 2],
+    series: &[(String, &[PointSummary])],
+) -> String {
+    let line = |f: fn(&PointSummary) -> f64| -> Vec<crate::plot::Series> {
+        series
+            .iter()
+            .map(|(label, points)| crate::plot::Series {
+                label: label.clone(),
+                points: points.iter().map(|p| (p.sigma_mm, f(p))).collect(),
+            })
+            .collect()
+    };
+    let max_steps = series
+        .iter()
+        .flat_map(|(_, p)| p.iter().map(|p| p.mean_steps))
+        .fold(5.0, f64::max);
+    let charts = [
+        (
+            format!("{prefix}success.png"),
+            crate::plot::Chart {
+                title: titles[0].into(),
+                y_label: "success rate (%)".into(),
+                y_range: 0.0..105.0,
+                series: line(|p| 100.0 * p.success_rate),
+            },
+        ),
+        (
+            format!("{prefix}steps.png"),
+            crate::plot::Chart {
+                title: titles[1].into(),
+                y_label: "mean steps".into(),
+                y_range: 0.0..(max_steps + 1.0).ceil(),
+                series: line(|p| p.mean_steps),
+            },
+        ),
+    ];
+    let mut names = Vec::new();
+    for (name, chart) in &charts {
+        if let Err(e) = crate::plot::draw(&dir.join(name), chart) {
+            return format!("Charts not drawn: {e}.\n");
+        }
+        names.push(format!("`{name}`"));
+    }
+    format!("Charts: {}.\n", names.join(", "))
+}
+
+/// Runs every trial of `cfg` on `base`, writes `trials.csv`, `summary.json`, `report.md` and
+/// the charts `success.png` and `steps.png` into `cfg.out`, and returns what they hold.
+pub fn run(base: &LaunchFile, cfg: &TrialsConfig, stop: &ShutdownFlag) -> Result<TrialsOutcome> {
     std::fs::create_dir_all(&cfg.out).with_context(|| format!("creating {}", cfg.out.display()))?;
     let work = cfg
         .sigmas_mm
@@ -415,10 +478,25 @@ pub fn run(base: &LaunchFile, cfg: &TrialsConfig, stop: &ShutdownFlag) -> Result
     let path = cfg.out.join("summary.json");
     std::fs::write(&path, serde_json::to_string_pretty(&summary)? + "\n")
         .with_context(|| format!("writing {}", path.display()))?;
-    let text = report(cfg, &points, &rows, wall_s);
+    let mut text = report(cfg, &points, &rows, wall_s);
+    let obstacles = if cfg.obstacles { "with" } else { "without" };
+    text.push('\n');
+    text.push_str(&draw_charts(
+        &cfg.out,
+        "",
+        [
+            &format!("Success rate, {obstacles} obstacles"),
+            &format!("Mean steps, {obstacles} obstacles"),
+        ],
+        &[(cfg.method.clone(), &points)],
+    ));
     let path = cfg.out.join("report.md");
     std::fs::write(&path, &text).with_context(|| format!("writing {}", path.display()))?;
-    Ok(text)
+    Ok(TrialsOutcome {
+        rows,
+        points,
+        report: text,
+    })
 }
 
 /// One line on stderr, rewritten in place: trials done, of how many, and the time left.

@@ -48,6 +48,7 @@ fn trials(method: &str, dir: &std::path::Path) -> Vec<Vec<String>> {
     for file in ["summary.json", "report.md"] {
         assert!(out.join(file).is_file(), "{method}: no {file}");
     }
+    charts_as_reported(&out, &["success.png", "steps.png"]);
     let csv = std::fs::read_to_string(out.join("trials.csv")).expect("trials.csv");
     let mut lines = csv.lines();
     assert_eq!(
@@ -59,6 +60,77 @@ fn trials(method: &str, dir: &std::path::Path) -> Vec<Vec<String>> {
     lines
         .map(|l| l.split(',').map(str::to_owned).collect())
         .collect()
+}
+
+/// The report says which charts it drew, and those are PNG files; on a machine without a
+/// font it says why there are none.
+fn charts_as_reported(dir: &std::path::Path, names: &[&str]) {
+    let report = std::fs::read_to_string(dir.join("report.md")).expect("report.md");
+    if report.contains("Charts not drawn: ") {
+        assert!(report.contains("font"), "{report}");
+        return;
+    }
+    for name in names {
+        assert!(report.contains(&format!("`{name}`")), "{report}");
+        let png = std::fs::read(dir.join(name)).unwrap_or_default();
+        assert!(png.starts_with(b"\x89PNG"), "{name} is not a PNG");
+    }
+}
+
+#[test]
+fn figure6_runs_both_methods_with_and_without_obstacles_into_one_table() {
+    let dir = scratch("figure6");
+    let out = dir.join("fig");
+    let run = start(
+        &bin("disasm"),
+        &[
+            "figure6",
+            "--sigma-mm",
+            "0,5",
+            "--trials",
+            "1",
+            "--seed",
+            "10",
+            "--jobs",
+            "2",
+            "--out",
+            out.to_str().expect("utf-8 path"),
+        ],
+        &dir,
+        "figure6",
+    );
+    let done = run.finish(WATCHDOG);
+    assert!(done.status.success(), "{}", done.stderr);
+    let report = std::fs::read_to_string(out.join("report.md")).expect("report.md");
+    let rows: Vec<Vec<&str>> = report
+        .lines()
+        .filter(|l| l.starts_with("| 0 |") || l.starts_with("| 5 |"))
+        .map(|l| l.split('|').map(str::trim).collect())
+        .collect();
+    // | sigma | ns | classic | ns obstacles | classic obstacles |
+    assert_eq!(rows.len(), 2, "{report}");
+    assert!(rows[0][2].starts_with("100.0 %"), "{report}");
+    assert!(rows[1][2].starts_with("100.0 %"), "{report}");
+    assert!(rows[1][3].starts_with("0.0 %"), "{report}");
+    let csv = std::fs::read_to_string(out.join("trials.csv")).expect("trials.csv");
+    assert_eq!(csv.lines().count(), 1 + 8, "{csv}");
+    for config in [
+        "neurosymbolic",
+        "classic",
+        "neurosymbolic-obstacles",
+        "classic-obstacles",
+    ] {
+        assert!(out.join(config).join("trials.csv").is_file(), "{config}");
+    }
+    charts_as_reported(
+        &out,
+        &[
+            "no_obstacles_success.png",
+            "no_obstacles_steps.png",
+            "obstacles_success.png",
+            "obstacles_steps.png",
+        ],
+    );
 }
 
 #[test]

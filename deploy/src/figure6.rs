@@ -1,0 +1,162 @@
+//! `disasm figure6`: the paper's Figure 6 (a) to (d) from one command. Both methods, without
+//! and with obstacles, the same seeds at every point; one table, four charts and all the
+//! trials in one CSV.
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use services::ShutdownFlag;
+
+use crate::launch_file::LaunchFile;
+use crate::trials::{self, PointSummary, TrialsConfig, TrialsOutcome};
+
+/// What to run: every configuration gets these points, trials, seeds and jobs.
+#[derive(Debug, Clone)]
+pub struct FigureConfig {
+    /// The points, mm.
+    pub sigmas_mm: Vec<f64>,
+    /// Trials per point.
+    pub trials: usize,
+    /// Seed of trial 0.
+    pub seed: u64,
+    /// Trials at a time.
+    pub jobs: usize,
+    /// Where everything goes; each configuration's own output in a directory of it.
+    pub out: PathBuf,
+}
+
+/// The methods, in the order of the table's columns.
+const METHODS: [&str; 2] = ["neurosymbolic", "classic"];
+
+/// Runs the four configurations and writes `trials.csv`, `summary.json`, `report.md` and
+/// the charts into `cfg.out`; returns the report.
+pub fn run(base: &LaunchFile, cfg: &FigureConfig, stop: &ShutdownFlag) -> Result<String> {
+    std::fs::create_dir_all(&cfg.out).with_context(|| format!("creating {}", cfg.out.display()))?;
+    let t0 = Instant::now();
+    let mut results: Vec<(bool, &str, TrialsOutcome)> = Vec::new();
+    for obstacles in [false, true] {
+        for method in METHODS {
+            let dir = if obstacles {
+                format!("{method}-obstacles")
+            } else {
+                method.to_string()
+            };
+            eprintln!(
+                "figure6: {method}, {} obstacles",
+                if obstacles { "with" } else { "without" }
+            );
+            let outcome = trials::run(
+                base,
+                &TrialsConfig {
+                    method: method.into(),
+                    sigmas_mm: cfg.sigmas_mm.clone(),
+                    obstacles,
+                    trials: cfg.trials,
+                    seed: cfg.seed,
+                    jobs: cfg.jobs,
+                    out: cfg.out.join(dir),
+                },
+                stop,
+            )?;
+            results.push((obstacles, method, outcome));
+        }
+    }
+    let wall_s = t0.elapsed().as_secs_f64();
+    let rows: Vec<_> = results
+        .iter()
+        .flat_map(|(_, _, o)| o.rows.iter().cloned())
+        .collect();
+    trials::write_csv(&cfg.out.join("trials.csv"), &rows)?;
+    let summary: Vec<_> = results
+        .iter()
+        .map(|(obstacles, method, o)| {
+            serde_json::json!({"method": method, "obstacles": obstacles, "points": o.points})
+        })
+        .collect();
+    let path = cfg.out.join("summary.json");
+    std::fs::write(&path, serde_json::to_string_pretty(&summary)? + "\n")
+        .with_context(|| format!("writing {}", path.display()))?;
+
+    let mut text = table(cfg, &results, wall_s);
+    for (obstacles, prefix, panels) in [
+        (false, "no_obstacles_", "(a) and (c)"),
+        (true, "obstacles_", "(b) and (d)"),
+    ] {
+        let series: Vec<(String, &[PointSummary])> = results
+            .iter()
+            .filter(|(o, _, _)| *o == obstacles)
+            .map(|(_, m, o)| (m.to_string(), o.points.as_slice()))
+            .collect();
+        let with = if obstacles { "with" } else { "without" };
+        let _ = write!(text, "Figure 6 {panels}, {with} obstacles. ");
+        text.push_str(&trials::draw_charts(
+            &cfg.out,
+            prefix,
+            [
+                &format!("Success rate, {with} obstacles"),
+                &format!("Mean steps, {with} obstacles"),
+            ],
+            &series,
+        ));
+    }
+    text.push_str(
+        "\nEach configuration's own `trials.csv`, `summary.json`, `report.md` (with every \
+         failed trial and the command that reproduces it) and charts are in its directory: \
+         `neurosymbolic/`, `classic/`, `neurosymbolic-obstacles/`, `classic-obstacles/`.\n",
+    );
+    let path = cfg.out.join("report.md");
+    std::fs::write(&path, &text).with_context(|| format!("writing {}", path.display()))?;
+    Ok(text)
+}
+
+/// The report's table: a row per sigma, success and mean steps of each configuration.
+fn table(cfg: &FigureConfig, results: &[(bool, &str, TrialsOutcome)], wall_s: f64) -> String {
+    let trials: usize = results.iter().map(|(_, _, o)| o.rows.len()).sum();
+    let max_torque = results
+        .iter()
+        .flat_map(|(_, _, o)| o.points.iter().map(|p| p.max_insert_torque_nm))
+        .fold(0.0, f64::max);
+    let mut out = format!(
+        "# Figure 6: success rate and steps against the coarse pose's error\n\n\
+         {} trials per point, seeds {}..{} at every point and for both methods, {} at a time; \
+         {trials} trials in {:.0} s wall. Largest Insert torque of any trial: {max_torque:.2} Nm.\n\n",
+        cfg.trials,
+        cfg.seed,
+        cfg.seed + cfg.trials as u64,
+        cfg.jobs,
+        wall_s,
+    );
+    out.push_str("| sigma (mm) |");
+    for (obstacles, method, _) in results {
+        let with = if *obstacles {
+            "obstacles"
+        } else {
+            "no obstacles"
+        };
+        let _ = write!(out, " {method}, {with}: success (steps) |");
+    }
+    out.push_str("\n| --- |");
+    out.push_str(&" --- |".repeat(results.len()));
+    out.push('\n');
+    for (i, sigma) in cfg.sigmas_mm.iter().enumerate() {
+        let _ = write!(out, "| {sigma} |");
+        for (_, _, o) in results {
+            match o.points.get(i) {
+                Some(p) => {
+                    let _ = write!(
+                        out,
+                        " {:.1} % ({:.2}) |",
+                        100.0 * p.success_rate,
+                        p.mean_steps
+                    );
+                }
+                None => out.push_str(" |"),
+            }
+        }
+        out.push('\n');
+    }
+    out.push('\n');
+    out
+}
