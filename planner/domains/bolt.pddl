@@ -15,6 +15,7 @@
     (observing ?s - sensor ?b - bolt)   ; the wrist sensor sees the bolt
     (target_aim ?b - bolt)              ; neural: socket centreline aligned with the bolt
     (target_clear ?b - bolt)            ; neural: no obstacle around the bolt
+    (view_blocked ?b - bolt)            ; a Mate could not see the head (the executive's record)
     (cramped ?b - bolt)                 ; socket seated on the bolt head (engaged)
     (disassembled ?b - bolt))
 
@@ -24,17 +25,19 @@
     :precondition (and (have_coarse_pose ?b) (not (above_bolt ?b)))
     :effect (and (above_bolt ?b) (observing ?s ?b)))
 
-  ;; Align the socket's centreline with the bolt's using the wrist sensor.
+  ;; Align the socket's centreline with the bolt's using the wrist sensor. It needs to see
+  ;; the head: after a Mate that could not, something must be pushed out of the view first.
   (:action mate
     :parameters (?b - bolt ?s - sensor)
-    :precondition (and (above_bolt ?b) (observing ?s ?b) (not (target_aim ?b)))
+    :precondition (and (above_bolt ?b) (observing ?s ?b) (not (target_aim ?b))
+                       (not (view_blocked ?b)))
     :effect (target_aim ?b))
 
-  ;; Push obstacles away from the bolt.
+  ;; Push obstacles away from the bolt (and out of the wrist camera's view of the head).
   (:action push
     :parameters (?b - bolt ?s - sensor)
     :precondition (and (above_bolt ?b) (observing ?s ?b) (not (target_clear ?b)))
-    :effect (target_clear ?b))
+    :effect (and (target_clear ?b) (not (view_blocked ?b))))
 
   ;; Lower and rotate the socket until it seats (stop above 5 Nm).
   (:action insert

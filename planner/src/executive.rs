@@ -45,6 +45,8 @@ pub enum Method {
 pub struct Facts {
     /// The tool hovers above the bolt, the wrist camera on it.
     pub above: bool,
+    /// A Mate could not see the head; a Push must clear the view before the next Mate.
+    pub view_blocked: bool,
     /// The socket is seated on the head.
     pub cramped: bool,
     /// The bolt is out.
@@ -167,6 +169,9 @@ impl Executive {
         let f = self.facts;
         if f.above {
             init.push_str(" (above_bolt bolt1) (observing wrist_cam bolt1)");
+        }
+        if f.view_blocked {
+            init.push_str(" (view_blocked bolt1)");
         }
         if f.cramped {
             init.push_str(" (cramped bolt1)");
@@ -296,8 +301,11 @@ impl Executive {
                     f.above = false;
                     f.disassembled = true;
                 }
-                // Their effects are perception's to confirm, in the next plan.
-                PrimitiveKind::Mate | PrimitiveKind::Push => {}
+                // Its effect on the view is certain; on `target_clear` it is perception's
+                // to confirm, in the next plan.
+                PrimitiveKind::Push => f.view_blocked = false,
+                // Its effect is perception's to confirm, in the next plan.
+                PrimitiveKind::Mate => {}
             }
         } else {
             let n = &mut self.failures[kind.to_raw() as usize % 5];
@@ -319,6 +327,11 @@ impl Executive {
             {
                 f.cramped = false;
                 f.above = false;
+            }
+            // A Mate that lost the head is a symbolic fact the plan must respect: the domain
+            // lets no Mate follow it before a Push.
+            if kind == PrimitiveKind::Mate && outcome == PrimitiveOutcome::TargetNotSeen {
+                f.view_blocked = true;
             }
         }
         self.plan(belief, result.header.tick).map(Some)

@@ -266,4 +266,46 @@ fn an_insert_that_did_not_engage_or_a_mate_that_lost_the_head_starts_over_from_a
         belief(4, 0.2, 0.97),
     );
     assert_eq!(again.kind(), Ok(PrimitiveKind::Approach));
+    assert!(e.facts().view_blocked);
+}
+
+#[test]
+fn after_a_mate_that_could_not_see_the_head_the_plan_pushes_before_mating_again() {
+    use PrimitiveKind::*;
+    let next = |e: &mut Executive, g: &PrimitiveGoal, outcome, b: PredicateBelief| {
+        goal(e.on_result(&result(g, outcome), &b).unwrap().unwrap())
+    };
+    // Not aimed, clear or not alike: Mate first, and the obstacle hides the head from it.
+    let mut e = executive();
+    let approach = goal(e.start(&belief(0, 0.01, 0.5)).unwrap());
+    let mut g = next(
+        &mut e,
+        &approach,
+        PrimitiveOutcome::Succeeded,
+        belief(1, 0.01, 0.5),
+    );
+    assert_eq!(g.kind(), Ok(Mate));
+    g = next(
+        &mut e,
+        &g,
+        PrimitiveOutcome::TargetNotSeen,
+        belief(2, 0.01, 0.5),
+    );
+    assert_eq!(g.kind(), Ok(Approach));
+    g = next(
+        &mut e,
+        &g,
+        PrimitiveOutcome::Succeeded,
+        belief(3, 0.01, 0.5),
+    );
+    assert_eq!(g.kind(), Ok(Push), "{:?}", e.steps().last());
+    // The push cleared the view: now Mate.
+    g = next(
+        &mut e,
+        &g,
+        PrimitiveOutcome::Succeeded,
+        belief(4, 0.01, 0.97),
+    );
+    assert_eq!(g.kind(), Ok(Mate));
+    assert!(!e.facts().view_blocked);
 }
