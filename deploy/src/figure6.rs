@@ -53,6 +53,7 @@ pub fn run(base: &LaunchFile, cfg: &FigureConfig, stop: &ShutdownFlag) -> Result
                     method: method.into(),
                     sigmas_mm: cfg.sigmas_mm.clone(),
                     obstacles,
+                    scenario: if obstacles { "obstacle" } else { "inaccurate" }.into(),
                     trials: cfg.trials,
                     seed: cfg.seed,
                     jobs: cfg.jobs,

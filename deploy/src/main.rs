@@ -93,6 +93,9 @@ struct TrialsArgs {
     /// With an obstacle near the bolt (the obstacle scenario instead of inaccurate).
     #[arg(long)]
     obstacles: bool,
+    /// Another scenario: `pack` (a trial succeeds when every bolt is out) or a TOML file.
+    #[arg(long, conflicts_with = "obstacles")]
+    scenario: Option<String>,
     /// Trials per point.
     #[arg(long, default_value_t = 400)]
     trials: usize,
@@ -287,7 +290,15 @@ fn trials(args: &TrialsArgs) -> Result<ExitCode> {
     let cfg = deploy::trials::TrialsConfig {
         method: args.method.clone(),
         sigmas_mm: args.sigma_mm.clone(),
-        obstacles: args.obstacles,
+        obstacles: args.obstacles || matches!(args.scenario.as_deref(), Some("obstacle" | "pack")),
+        scenario: args.scenario.clone().unwrap_or_else(|| {
+            if args.obstacles {
+                "obstacle"
+            } else {
+                "inaccurate"
+            }
+            .into()
+        }),
         trials: args.trials,
         seed: args.seed,
         jobs: points_and_jobs(&args.sigma_mm, args.jobs)?,

@@ -95,6 +95,44 @@ pub struct Episode {
     pub sim_s: f64,
     /// Ticks on which an arm link touched the pack.
     pub arm_pack_contact_ticks: u64,
+    /// The bolts the planner worked on and did not take out, each with the outcome of its
+    /// last failed primitive (`Seized`, `NoEngagement`, ...).
+    pub bolts_not_removed: Vec<NotRemoved>,
+}
+
+/// A bolt the planner worked on and did not take out.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct NotRemoved {
+    /// Its index in the task.
+    pub bolt: u64,
+    /// The outcome of its last failed primitive (`none` if none failed).
+    pub reason: String,
+}
+
+/// The bolts of `steps` without a successful Disassemble, in the order first worked on.
+fn not_removed(steps: &[serde_json::Value]) -> Vec<NotRemoved> {
+    let mut bolts: Vec<u64> = Vec::new();
+    for s in steps {
+        if let Some(b) = s["bolt"].as_u64()
+            && !bolts.contains(&b)
+        {
+            bolts.push(b);
+        }
+    }
+    let of = |b: u64| steps.iter().filter(move |s| s["bolt"].as_u64() == Some(b));
+    bolts
+        .into_iter()
+        .filter(|&b| !of(b).any(|s| s["primitive"] == "Disassemble" && s["outcome"] == "Succeeded"))
+        .map(|b| NotRemoved {
+            bolt: b,
+            reason: of(b)
+                .filter(|s| s["outcome"] != "Succeeded")
+                .next_back()
+                .and_then(|s| s["outcome"].as_str())
+                .unwrap_or("none")
+                .to_owned(),
+        })
+        .collect()
 }
 
 /// The episode of a run, when the set had a robot side (`robot_side`, the process whose
@@ -116,6 +154,7 @@ pub fn episode(reports: &[ProcessReport], robot_side: &str) -> Option<Episode> {
         bolts_out: count(sim, "bolts_out"),
         sim_s: count(sim, "ticks") as f64 * 1e-3,
         arm_pack_contact_ticks: count(sim, "arm_pack_contacts"),
+        bolts_not_removed: not_removed(&planner.records),
     })
 }
 
@@ -132,16 +171,17 @@ pub fn episode_table(e: &Episode) -> String {
     );
     let _ = writeln!(
         out,
-        "{:>4}  {:<12} {:<18} {:>7} {:>8} {:>7} {:>9}  plan chosen",
-        "step", "primitive", "outcome", "p(aim)", "p(clear)", "ticks", "max Nm"
+        "{:>4} {:>4}  {:<12} {:<18} {:>7} {:>8} {:>7} {:>9}  plan chosen",
+        "step", "bolt", "primitive", "outcome", "p(aim)", "p(clear)", "ticks", "max Nm"
     );
     for (i, s) in e.steps.iter().enumerate() {
         let text = |k: &str| s[k].as_str().unwrap_or("?").to_owned();
         let num = |k: &str| s[k].as_f64().unwrap_or(f64::NAN);
         let _ = writeln!(
             out,
-            "{:>4}  {:<12} {:<18} {:>7.3} {:>8.3} {:>7} {:>9.2}  {}",
+            "{:>4} {:>4}  {:<12} {:<18} {:>7.3} {:>8.3} {:>7} {:>9.2}  {}",
             i + 1,
+            s["bolt"].as_u64().unwrap_or(0),
             text("primitive"),
             text("outcome"),
             num("p_aim"),
@@ -150,6 +190,14 @@ pub fn episode_table(e: &Episode) -> String {
             num("max_spindle_torque_nm"),
             text("plan")
         );
+    }
+    if !e.bolts_not_removed.is_empty() {
+        let list: Vec<String> = e
+            .bolts_not_removed
+            .iter()
+            .map(|b| format!("bolt {} ({})", b.bolt, b.reason))
+            .collect();
+        let _ = writeln!(out, "not removed: {}", list.join(", "));
     }
     out
 }

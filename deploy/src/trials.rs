@@ -30,8 +30,11 @@ pub struct TrialsConfig {
     pub method: String,
     /// The points, mm.
     pub sigmas_mm: Vec<f64>,
-    /// With an obstacle near the bolt (the `obstacle` scenario).
+    /// With obstacles (the `obstacles` column and the report's title).
     pub obstacles: bool,
+    /// The simulator's scenario: `inaccurate`, `obstacle` (with `--obstacles`), or any
+    /// other (`pack`, a file).
+    pub scenario: String,
     /// Trials per point.
     pub trials: usize,
     /// Seed of trial 0.
@@ -148,11 +151,7 @@ fn launch_for(
     sigma_mm: f64,
     seed: u64,
 ) -> Result<LaunchFile> {
-    let scenario = if cfg.obstacles {
-        "obstacle"
-    } else {
-        "inaccurate"
-    };
+    let scenario = cfg.scenario.as_str();
     let mut launch = base.clone();
     crate::launch_file::add_args(
         &mut launch,
@@ -215,7 +214,8 @@ fn run_trial(
         .filter(|s| s["primitive"] == "Insert")
         .filter_map(|s| s["max_spindle_torque_nm"].as_f64())
         .fold(0.0, f64::max);
-    row.success = e.bolts_out >= 1 && e.planner == "done";
+    // Every bolt of the task out (the planner is done only then), as the simulator saw it.
+    row.success = e.bolts_out >= 1 && e.planner == "done" && e.bolts_not_removed.is_empty();
     row.failure_reason = if row.success {
         None
     } else {
@@ -323,11 +323,7 @@ fn report(cfg: &TrialsConfig, points: &[PointSummary], rows: &[TrialRow], wall_s
     let failed: Vec<&TrialRow> = rows.iter().filter(|r| !r.success).collect();
     if !failed.is_empty() {
         out.push_str("\nFailed trials, each reproduced by its command:\n\n");
-        let scenario = if cfg.obstacles {
-            "obstacle"
-        } else {
-            "inaccurate"
-        };
+        let scenario = &cfg.scenario;
         for r in failed.iter().take(MAX_LISTED_FAILURES) {
             out.push_str(&format!(
                 "- sigma {} mm, seed {}: {} after {} steps: \

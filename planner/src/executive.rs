@@ -6,9 +6,14 @@
 //! neural predicates are taken from the newest belief, and the rest of the plan is searched
 //! anew: a Mate whose effect perception does not confirm is followed by another Mate, an
 //! Insert that did not engage by a Mate, because the plan follows the probabilities. Retries
-//! are bounded per primitive, so the executive always ends: `Done` when the bolt is out,
-//! `Failed` when a primitive failed too often or no plan exists. Every step is recorded with
-//! the belief it acted on.
+//! are bounded per primitive, so the executive always ends. Every step is recorded with the
+//! belief it acted on.
+//!
+//! A task with several bolts (a cover) is taken in the order planned in the pack domain
+//! ([`crate::bolt_order`]), one bolt after the other, each with the bolt domain and its own
+//! retry bounds. A bolt that cannot be taken out (seized, or a primitive failed too often)
+//! is skipped with its reason and the executive goes on with the next; a safety stop ends
+//! the task. It ends `Done` when every bolt is out, `Failed` otherwise.
 
 use shared_types::primitive_params::{
     ApproachParams, DisassembleParams, InsertParams, MateParams, PushParams,
@@ -40,7 +45,7 @@ pub enum Method {
     Classic,
 }
 
-/// What the executive knows for certain about the one bolt it works on.
+/// What the executive knows for certain about the bolt it works on.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct Facts {
     /// The tool hovers above the bolt, the wrist camera on it.
@@ -56,6 +61,8 @@ pub struct Facts {
 /// One executed primitive, with the belief behind the decision.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Step {
+    /// The bolt it worked on (index into the task's bolts).
+    pub bolt: u32,
     /// The primitive.
     pub primitive: PrimitiveKind,
     /// How it ended.
@@ -85,11 +92,26 @@ pub enum Decision {
     Finish(PlanState),
 }
 
+/// How the work on one bolt ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+pub struct BoltOutcome {
+    /// The bolt (index into the task's bolts).
+    pub bolt: u32,
+    /// It is out.
+    pub removed: bool,
+    /// Why not: the outcome of the primitive that made the executive give the bolt up
+    /// (`None` when it is out, or when no plan was found).
+    pub reason: Option<PrimitiveOutcome>,
+}
+
 /// The executive's state.
 #[derive(Debug, Clone)]
 pub struct Executive {
     domain: Domain,
     task: TaskSpec,
+    /// The bolts still to do, the one being worked on first.
+    todo: std::collections::VecDeque<u32>,
+    done: Vec<BoltOutcome>,
     facts: Facts,
     next_goal: u64,
     failures: [u32; 5],
@@ -128,9 +150,28 @@ impl Executive {
 
     /// The same, deciding by `method`.
     pub fn with_method(domain: Domain, task: TaskSpec, method: Method) -> Self {
+        let bolts = task.bolts();
+        let positions: Vec<[f64; 2]> = bolts
+            .iter()
+            .map(|b| [b.position[0], b.position[1]])
+            .collect();
+        // The arm starts above the cover's middle; the planned tour starts there.
+        let n = positions.len().max(1) as f64;
+        let home = positions
+            .iter()
+            .fold([0.0, 0.0], |a, p| [a[0] + p[0] / n, a[1] + p[1] / n]);
+        let todo = match crate::bolt_order::cover_bolt_order(&positions, home) {
+            Ok(order) => order.into_iter().map(|i| i as u32).collect(),
+            Err(e) => {
+                tracing::warn!("no bolt order planned ({e}); taking the bolts as listed");
+                (0..bolts.len() as u32).collect()
+            }
+        };
         Self {
             domain,
             task,
+            todo,
+            done: Vec::new(),
             facts: Facts::default(),
             next_goal: 1,
             failures: [0; 5],
@@ -158,9 +199,46 @@ impl Executive {
         &self.steps
     }
 
-    /// What is known for certain now.
+    /// What is known for certain now about the bolt being worked on.
     pub fn facts(&self) -> Facts {
         self.facts
+    }
+
+    /// The bolts finished so far, removed or given up, in the order they were done.
+    pub fn bolts_done(&self) -> &[BoltOutcome] {
+        &self.done
+    }
+
+    /// The bolts still to do, in the planned order, the one being worked on first.
+    pub fn bolts_to_do(&self) -> impl Iterator<Item = u32> + '_ {
+        self.todo.iter().copied()
+    }
+
+    /// Ends the work on the present bolt and goes on with the next: the new bolt's facts
+    /// start from nothing (the tool is not above it) and its retries from zero. The decision
+    /// when none is left.
+    fn next_bolt(&mut self, removed: bool, reason: Option<PrimitiveOutcome>) -> Option<Decision> {
+        if let Some(bolt) = self.todo.pop_front() {
+            if !removed {
+                tracing::warn!(bolt, ?reason, "bolt given up");
+            }
+            self.done.push(BoltOutcome {
+                bolt,
+                removed,
+                reason,
+            });
+        }
+        self.facts = Facts::default();
+        self.failures = [0; 5];
+        if self.todo.is_empty() {
+            let all = self.done.iter().all(|b| b.removed);
+            return Some(Decision::Finish(if all {
+                PlanState::Done
+            } else {
+                PlanState::Failed
+            }));
+        }
+        None
     }
 
     /// The problem for the present facts, in PDDL.
@@ -190,8 +268,10 @@ impl Executive {
     /// starts on the tick after `answering` (the tick of the belief or result it answers), so
     /// the controller starts it on the same tick however fast the planner was.
     fn plan(&mut self, belief: &PredicateBelief, answering: u64) -> Result<Decision> {
-        if self.facts.disassembled {
-            return Ok(Decision::Finish(PlanState::Done));
+        if self.facts.disassembled
+            && let Some(end) = self.next_bolt(true, None)
+        {
+            return Ok(end);
         }
         let problem = parse_problem(&self.domain, &self.problem_text(), "<executive>")?;
         let (p_aim, p_clear) = match self.method {
@@ -208,10 +288,14 @@ impl Executive {
         let names = outcome.plan.names(&planning.task);
         let Some(kind) = names.first().and_then(|a| kind_of(a)) else {
             tracing::warn!("no plan from {:?}", self.facts);
-            return Ok(Decision::Finish(PlanState::Failed));
+            return Ok(match self.next_bolt(false, None) {
+                Some(end) => end,
+                None => self.plan(belief, answering)?,
+            });
         };
         let goal = self.goal(kind, answering + 1);
         let step = Step {
+            bolt: goal.bolt_index,
             primitive: kind,
             outcome: PrimitiveOutcome::Timeout,
             belief_tick: belief.header.tick,
@@ -227,8 +311,9 @@ impl Executive {
     }
 
     fn goal(&mut self, kind: PrimitiveKind, start_tick: u64) -> PrimitiveGoal {
-        let bolt =
-            self.task.bolts()[self.task.target_bolt as usize % self.task.bolts().len().max(1)];
+        let index = self.todo.front().copied().unwrap_or(self.task.target_bolt);
+        let bolts = self.task.bolts();
+        let bolt = bolts[index as usize % bolts.len().max(1)];
         let params = match kind {
             PrimitiveKind::Approach => ApproachParams::default().encode(),
             PrimitiveKind::Mate => MateParams::default().encode(),
@@ -253,13 +338,13 @@ impl Executive {
             params,
             timeout_ms: GOAL_TIMEOUT_MS,
             kind: kind.to_raw(),
-            bolt_index: self.task.target_bolt,
+            bolt_index: index,
         }
     }
 
     /// The first decision, from the first belief.
     pub fn start(&mut self, belief: &PredicateBelief) -> Result<Decision> {
-        if self.task.bolts().is_empty() {
+        if self.todo.is_empty() {
             return Ok(Decision::Finish(PlanState::Failed));
         }
         self.plan(belief, belief.header.tick)
@@ -282,6 +367,7 @@ impl Executive {
         step.max_spindle_torque_nm = result.max_spindle_torque;
         tracing::info!(
             step = self.steps.len() + 1,
+            bolt = step.bolt,
             primitive = ?step.primitive,
             ?outcome,
             p_aim = step.p_aim,
@@ -308,15 +394,17 @@ impl Executive {
                 PrimitiveKind::Mate => {}
             }
         } else {
+            if outcome == PrimitiveOutcome::SafetyStop {
+                self.next_bolt(false, Some(outcome));
+                return Ok(Some(Decision::Finish(PlanState::Failed)));
+            }
             let n = &mut self.failures[kind.to_raw() as usize % 5];
             *n += 1;
-            if *n >= MAX_FAILURES_PER_PRIMITIVE
-                || matches!(
-                    outcome,
-                    PrimitiveOutcome::Seized | PrimitiveOutcome::SafetyStop
-                )
-            {
-                return Ok(Some(Decision::Finish(PlanState::Failed)));
+            if *n >= MAX_FAILURES_PER_PRIMITIVE || outcome == PrimitiveOutcome::Seized {
+                if let Some(end) = self.next_bolt(false, Some(outcome)) {
+                    return Ok(Some(end));
+                }
+                return self.plan(belief, result.header.tick).map(Some);
             }
             // Start over from above the bolt where the failure left the wrist camera without
             // a view to plan on: cammed out (the socket is off the head), an Insert that did
@@ -447,6 +535,9 @@ pub fn run(
     r.count("beliefs_missed", log.seq.missed);
     if let Some(e) = &exec {
         r.count("steps", e.steps().len() as u64);
+        let removed = e.bolts_done().iter().filter(|b| b.removed).count() as u64;
+        r.count("bolts_removed", removed);
+        r.count("bolts_given_up", e.bolts_done().len() as u64 - removed);
         r.records = e
             .steps()
             .iter()

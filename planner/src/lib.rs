@@ -14,6 +14,7 @@
 pub mod ast;
 pub mod belief;
 pub mod belief_log;
+pub mod bolt_order;
 pub mod commands;
 pub mod error;
 pub mod executive;

@@ -309,3 +309,64 @@ fn after_a_mate_that_could_not_see_the_head_the_plan_pushes_before_mating_again(
     assert_eq!(g.kind(), Ok(Mate));
     assert!(!e.facts().view_blocked);
 }
+
+#[test]
+fn a_cover_is_taken_bolt_by_bolt_in_the_planned_order_and_a_seized_bolt_is_skipped() {
+    use PrimitiveKind::*;
+    // Four bolts on a line, listed out of order; the tour from their middle goes to one end
+    // and then along the line, every bolt once.
+    let mut t = task();
+    for (i, x) in [0.3, 0.0, 0.2, 0.1].into_iter().enumerate() {
+        t.bolts[i].position = [x, 0.0, 0.1];
+    }
+    t.bolt_count = 4;
+    let domain = parse_domain_file(&domains().join("bolt.pddl").to_string_lossy()).unwrap();
+    let mut e = Executive::new(domain, t);
+    let order: Vec<u32> = e.bolts_to_do().collect();
+    let mut sorted = order.clone();
+    sorted.sort_unstable();
+    assert_eq!(sorted, [0, 1, 2, 3]);
+    let xs: Vec<f64> = order
+        .iter()
+        .map(|&i| t.bolts[i as usize].position[0])
+        .collect();
+    assert!(
+        xs.windows(2).skip(1).all(|w| w[1] < w[0]) || xs.windows(2).skip(1).all(|w| w[1] > w[0]),
+        "{xs:?}"
+    );
+    // Every primitive succeeds, except that the second bolt is seized.
+    let seized = order[1];
+    let clear = belief(0, 0.95, 0.97);
+    let mut d = e.start(&clear).unwrap();
+    let mut worked: Vec<(u32, PrimitiveKind)> = Vec::new();
+    let state = loop {
+        let g = match d {
+            Decision::Dispatch(g) => g,
+            Decision::Finish(state) => break state,
+        };
+        let kind = g.kind().unwrap();
+        worked.push((g.bolt_index, kind));
+        assert_eq!(g.target, t.bolts[g.bolt_index as usize]);
+        let outcome = if g.bolt_index == seized && kind == Disassemble {
+            PrimitiveOutcome::Seized
+        } else {
+            PrimitiveOutcome::Succeeded
+        };
+        d = e.on_result(&result(&g, outcome), &clear).unwrap().unwrap();
+        assert!(worked.len() < 40, "{worked:?}");
+    };
+    assert_eq!(state, PlanState::Failed, "one bolt stayed in");
+    // Each bolt: approach, insert, disassemble, in the planned order; the seized one once.
+    let expected: Vec<(u32, PrimitiveKind)> = order
+        .iter()
+        .flat_map(|&b| [(b, Approach), (b, Insert), (b, Disassemble)])
+        .collect();
+    assert_eq!(worked, expected);
+    let done = e.bolts_done();
+    assert_eq!(done.len(), 4);
+    assert_eq!(done.iter().filter(|b| b.removed).count(), 3);
+    let skipped = done.iter().find(|b| !b.removed).unwrap();
+    assert_eq!(skipped.bolt, seized);
+    assert_eq!(skipped.reason, Some(PrimitiveOutcome::Seized));
+    assert!(e.steps().iter().all(|s| s.bolt < 4));
+}

@@ -244,6 +244,7 @@ fn obstacle_spec(kind: ObstacleKind, block: [f64; 3], xy: [f64; 2], yaw: f64) ->
         kind,
         sigma_m: 0.0,
         offset_m: xy,
+        near_bolt: None,
         size_m: block,
         yaw_deg: Some(yaw.to_degrees()),
     }

@@ -31,11 +31,14 @@ pub enum ObstacleKind {
 pub struct ObstacleSpec {
     /// What it is.
     pub kind: ObstacleKind,
-    /// Standard deviation of its position around the target bolt, m.
+    /// Standard deviation of its position around its bolt, m.
     pub sigma_m: f64,
-    /// Mean offset of its position from the target bolt, m (default none).
+    /// Mean offset of its position from its bolt, m (default none).
     #[serde(default)]
     pub offset_m: [f64; 2],
+    /// The bolt it lies around, by layout index (default: the target bolt).
+    #[serde(default)]
+    pub near_bolt: Option<usize>,
     /// For a wooden block: its size, m (default 40 x 25 x 20 mm).
     #[serde(default = "default_block")]
     pub size_m: [f64; 3],
@@ -238,6 +241,7 @@ mod tests {
             kind,
             sigma_m: 0.0,
             offset_m: [0.0; 2],
+            near_bolt: None,
             size_m: default_block(),
             yaw_deg: None,
         }

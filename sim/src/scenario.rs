@@ -462,6 +462,13 @@ impl Scenario {
         non_negative("coarse_pose", "sigma_m", self.coarse_pose.sigma_m)?;
         for (i, o) in self.obstacles.iter().enumerate() {
             o.validate()
+                .and_then(|()| match o.near_bolt {
+                    Some(b) if b >= count => Err((
+                        "near_bolt",
+                        format!("bolt {b} does not exist: the layout has {count} bolts"),
+                    )),
+                    _ => Ok(()),
+                })
                 .map_err(|(key, reason)| ScenarioError::Invalid {
                     path: self.source.clone(),
                     line: locate_nth_array_table(text, "obstacles", i)
@@ -543,10 +550,13 @@ impl Scenario {
             .enumerate()
             .map(|(i, o)| ObstacleDraw {
                 spec: i,
-                xy: [
-                    target.seat.x + o.offset_m[0] + ro.normal(0.0, o.sigma_m),
-                    target.seat.y + o.offset_m[1] + ro.normal(0.0, o.sigma_m),
-                ],
+                xy: {
+                    let near = o.near_bolt.and_then(|b| bolts.get(b)).unwrap_or(&target);
+                    [
+                        near.seat.x + o.offset_m[0] + ro.normal(0.0, o.sigma_m),
+                        near.seat.y + o.offset_m[1] + ro.normal(0.0, o.sigma_m),
+                    ]
+                },
                 // Drawn even when fixed, so the other draws do not shift.
                 yaw: {
                     let drawn = ro.range(0.0, std::f64::consts::TAU);
