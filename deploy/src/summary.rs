@@ -126,8 +126,7 @@ fn not_removed(steps: &[serde_json::Value]) -> Vec<NotRemoved> {
         .map(|b| NotRemoved {
             bolt: b,
             reason: of(b)
-                .filter(|s| s["outcome"] != "Succeeded")
-                .next_back()
+                .rfind(|s| s["outcome"] != "Succeeded")
                 .and_then(|s| s["outcome"].as_str())
                 .unwrap_or("none")
                 .to_owned(),
