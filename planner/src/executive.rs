@@ -34,6 +34,11 @@ pub const MAX_FAILURES_PER_PRIMITIVE: u32 = 3;
 /// Sim-time budget of one goal, ms.
 pub const GOAL_TIMEOUT_MS: u64 = 20_000;
 
+/// `P(NoEngagement | aimed) / P(NoEngagement | not aimed)`: how much an Insert that did not
+/// engage says against `target_aim`. An aimed socket that misses (the flats never met in
+/// the search turn) is rare, an unaimed one that engages never happens.
+pub const INSERT_MISS_LIKELIHOOD_RATIO: f64 = 0.02;
+
 /// How decisions are made.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
 pub enum Method {
@@ -54,6 +59,9 @@ pub struct Facts {
     pub view_blocked: bool,
     /// The socket is seated on the head.
     pub cramped: bool,
+    /// Inserts that did not engage since the last Mate: evidence against `target_aim` at
+    /// the present pose, which the next plans weigh with the belief.
+    pub missed_inserts: u32,
     /// The bolt is out.
     pub disassembled: bool,
 }
@@ -69,7 +77,8 @@ pub struct Step {
     pub outcome: PrimitiveOutcome,
     /// Tick of the belief the decision used.
     pub belief_tick: u64,
-    /// `p(target_aim)` of that belief.
+    /// `p(target_aim)` the plan used: the belief's, weighed with the Inserts that missed at
+    /// this pose since the last Mate.
     pub p_aim: f64,
     /// `p(target_clear)` of that belief.
     pub p_clear: f64,
@@ -127,6 +136,19 @@ fn p_true(softmax: [f32; 2]) -> f64 {
         t / (t + f)
     } else {
         0.5
+    }
+}
+
+/// `p(target_aim)` after `misses` Inserts that did not engage at this pose (Bayes' rule with
+/// [`INSERT_MISS_LIKELIHOOD_RATIO`] per miss): a net that keeps saying "aimed" where the
+/// socket keeps missing is outweighed after a miss or two, and the plan mates.
+fn with_misses(p: f64, misses: u32) -> f64 {
+    let l = INSERT_MISS_LIKELIHOOD_RATIO.powi(misses.min(16) as i32);
+    let num = p * l;
+    if num + (1.0 - p) > 0.0 {
+        num / (num + (1.0 - p))
+    } else {
+        p
     }
 }
 
@@ -275,7 +297,10 @@ impl Executive {
         }
         let problem = parse_problem(&self.domain, &self.problem_text(), "<executive>")?;
         let (p_aim, p_clear) = match self.method {
-            Method::Neurosymbolic => (p_true(belief.target_aim), p_true(belief.target_clear)),
+            Method::Neurosymbolic => (
+                with_misses(p_true(belief.target_aim), self.facts.missed_inserts),
+                p_true(belief.target_clear),
+            ),
             Method::Classic => (1.0, 1.0),
         };
         let beliefs = [
@@ -390,8 +415,9 @@ impl Executive {
                 // Its effect on the view is certain; on `target_clear` it is perception's
                 // to confirm, in the next plan.
                 PrimitiveKind::Push => f.view_blocked = false,
-                // Its effect is perception's to confirm, in the next plan.
-                PrimitiveKind::Mate => {}
+                // Its effect is perception's to confirm, in the next plan; the socket has
+                // moved, so earlier misses say nothing about the new pose.
+                PrimitiveKind::Mate => f.missed_inserts = 0,
             }
         } else {
             if outcome == PrimitiveOutcome::SafetyStop {
@@ -420,6 +446,9 @@ impl Executive {
             // lets no Mate follow it before a Push.
             if kind == PrimitiveKind::Mate && outcome == PrimitiveOutcome::TargetNotSeen {
                 f.view_blocked = true;
+            }
+            if kind == PrimitiveKind::Insert && outcome == PrimitiveOutcome::NoEngagement {
+                f.missed_inserts += 1;
             }
         }
         self.plan(belief, result.header.tick).map(Some)

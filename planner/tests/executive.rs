@@ -162,11 +162,21 @@ fn a_failing_insert_is_replanned_then_given_up_after_the_retry_bound() {
         failures += 1;
         match d {
             Decision::Dispatch(back) => {
-                // Back above the bolt first, then the Insert again.
+                // Back above the bolt first; the miss outweighs the belief, so a Mate; then
+                // the Insert again.
                 assert_eq!(back.kind(), Ok(PrimitiveKind::Approach));
-                g = goal(
+                let mate = goal(
                     e.on_result(
                         &result(&back, PrimitiveOutcome::Succeeded),
+                        &belief(2, 0.95, 0.97),
+                    )
+                    .unwrap()
+                    .unwrap(),
+                );
+                assert_eq!(mate.kind(), Ok(PrimitiveKind::Mate));
+                g = goal(
+                    e.on_result(
+                        &result(&mate, PrimitiveOutcome::Succeeded),
                         &belief(2, 0.95, 0.97),
                     )
                     .unwrap()
@@ -369,4 +379,31 @@ fn a_cover_is_taken_bolt_by_bolt_in_the_planned_order_and_a_seized_bolt_is_skipp
     assert_eq!(skipped.bolt, seized);
     assert_eq!(skipped.reason, Some(PrimitiveOutcome::Seized));
     assert!(e.steps().iter().all(|s| s.bolt < 4));
+}
+
+#[test]
+fn an_insert_that_missed_outweighs_a_confident_aim_and_the_next_plan_mates() {
+    use PrimitiveKind::*;
+    let next = |e: &mut Executive, g: &PrimitiveGoal, outcome| {
+        goal(
+            e.on_result(&result(g, outcome), &belief(1, 0.95, 0.97))
+                .unwrap()
+                .unwrap(),
+        )
+    };
+    // The aim net says "aimed" throughout, but the socket misses.
+    let mut e = executive();
+    let approach = goal(e.start(&belief(0, 0.95, 0.97)).unwrap());
+    let insert = next(&mut e, &approach, PrimitiveOutcome::Succeeded);
+    assert_eq!(insert.kind(), Ok(Insert));
+    let back = next(&mut e, &insert, PrimitiveOutcome::NoEngagement);
+    assert_eq!(back.kind(), Ok(Approach));
+    assert_eq!(e.facts().missed_inserts, 1);
+    let mate = next(&mut e, &back, PrimitiveOutcome::Succeeded);
+    assert_eq!(mate.kind(), Ok(Mate), "p(aim) used: {}", e.steps()[2].p_aim);
+    assert!(e.steps()[2].p_aim < 0.5);
+    // After the Mate the belief counts alone again.
+    let insert = next(&mut e, &mate, PrimitiveOutcome::Succeeded);
+    assert_eq!(insert.kind(), Ok(Insert));
+    assert_eq!(e.facts().missed_inserts, 0);
 }
