@@ -318,6 +318,27 @@ impl Executive {
                 None => self.plan(belief, answering)?,
             });
         };
+        // A Mate right after a Mate that reported success is one perception did not
+        // confirm: it counts against the retry bound like a failed one, so a controller and a
+        // net that disagree cannot keep the tool mating until the episode's budget runs out.
+        if kind == PrimitiveKind::Mate
+            && self.steps.last().is_some_and(|s| {
+                s.primitive == PrimitiveKind::Mate
+                    && s.outcome == PrimitiveOutcome::Succeeded
+                    && self.todo.front() == Some(&s.bolt)
+            })
+        {
+            let n = &mut self.failures[PrimitiveKind::Mate.to_raw() as usize % 5];
+            *n += 1;
+            if *n >= MAX_FAILURES_PER_PRIMITIVE {
+                return Ok(
+                    match self.next_bolt(false, Some(PrimitiveOutcome::ResidualTooLarge)) {
+                        Some(end) => end,
+                        None => self.plan(belief, answering)?,
+                    },
+                );
+            }
+        }
         let goal = self.goal(kind, answering + 1);
         let step = Step {
             bolt: goal.bolt_index,

@@ -407,3 +407,34 @@ fn an_insert_that_missed_outweighs_a_confident_aim_and_the_next_plan_mates() {
     assert_eq!(insert.kind(), Ok(Insert));
     assert_eq!(e.facts().missed_inserts, 0);
 }
+
+#[test]
+fn mates_that_perception_never_confirms_are_bounded_too() {
+    let mut e = executive();
+    let mut g = goal(e.start(&belief(0, 0.05, 0.97)).unwrap());
+    let mut mates = 0;
+    let state = loop {
+        let d = e
+            .on_result(
+                &result(&g, PrimitiveOutcome::Succeeded),
+                &belief(1, 0.05, 0.97),
+            )
+            .unwrap()
+            .unwrap();
+        match d {
+            Decision::Dispatch(next) => {
+                assert_eq!(next.kind(), Ok(PrimitiveKind::Mate));
+                mates += 1;
+                assert!(mates <= 10, "unbounded");
+                g = next;
+            }
+            Decision::Finish(state) => break state,
+        }
+    };
+    assert_eq!(state, PlanState::Failed);
+    assert_eq!(mates, MAX_FAILURES_PER_PRIMITIVE as usize);
+    assert_eq!(
+        e.bolts_done()[0].reason,
+        Some(PrimitiveOutcome::ResidualTooLarge)
+    );
+}
