@@ -1,9 +1,12 @@
 //! Task-space impedance control with gravity compensation and a null-space posture term.
 //!
 //! `tau = J^T (K e + Ki int(e) - D (v - v_ref) + f_ff) + g(q) + N (Kn (q_n - q) - Dn qd)`: a
-//! spring-damper pulls the tool frame to its target pose, a bounded integral of the position
-//! error removes what the model does not know (joint friction, the tool's exact mass), gravity
-//! is compensated from the model, and the one
+//! spring-damper pulls the tool frame to its target pose, bounded integrals of the position
+//! and of the tilt error remove what the model does not know (joint friction, the tool's
+//! exact mass and centre of mass: without the tilt integral the 80 Nm/rad rotational spring
+//! leaves the tool 3 deg off the bolt axis at some poses, and the wrist camera then sees the
+//! head 1.5 mm off the tool axis after every Mate), gravity is compensated from the model,
+//! and the one
 //! redundant degree of freedom of the 7-DOF arm is kept near a posture through the null-space
 //! projector `N = I - J^T (J J^T)^-1 J`, so it never fights the task. Stiffness is what a
 //! contact task needs: compliant enough to touch a bolt head without hurting anyone, stiff
@@ -36,6 +39,11 @@ pub struct ImpedanceGains {
     /// inertia `I` is stable only while `d * dt / I < 2`: about the tool axis only the last
     /// joint moves, its drive's rotor inertia included.)
     pub d_rot: [f64; 3],
+    /// Integral gain on the orientation error about the same axes, Nm/(rad s). Zero freezes
+    /// that axis' integral torque where it is (in contact it must not wind up, nor let go).
+    pub ki_rot: [f64; 3],
+    /// Largest torque the orientation integral may contribute per axis, Nm (anti-windup).
+    pub integral_torque_max: f64,
     /// Null-space posture stiffness, Nm/rad.
     pub k_null: f64,
     /// Null-space damping, Nm s/rad.
@@ -51,6 +59,9 @@ impl Default for ImpedanceGains {
             integral_force_max: 10.0,
             k_rot: [80.0; 3],
             d_rot: [6.0; 3],
+            // Tilt only: about the tool axis the spindle's reaction torque comes and goes.
+            ki_rot: [100.0, 100.0, 0.0],
+            integral_torque_max: 8.0,
             k_null: 8.0,
             d_null: 1.5,
         }
@@ -95,6 +106,10 @@ pub struct CartesianImpedance {
     pub posture: JointVector,
     /// Integral of the position error along the target frame's axes, m s.
     integral: Vector3<f64>,
+    /// Torque of the orientation integral about the target frame's axes, Nm. Kept from goal
+    /// to goal: what it compensates is the tool's model error, which moves slowly with the
+    /// pose; a safety stop or a failed goal clears it.
+    integral_torque: Vector3<f64>,
 }
 
 /// Orientation error as a rotation vector: the axis-angle that turns `current` into `target`,
@@ -110,12 +125,14 @@ impl CartesianImpedance {
             gains,
             posture,
             integral: Vector3::zeros(),
+            integral_torque: Vector3::zeros(),
         }
     }
 
-    /// Forgets the integral (a new goal, or contact that must not be pushed against).
+    /// Forgets the integrals (a new goal, or contact that must not be pushed against).
     pub fn reset_integral(&mut self) {
         self.integral = Vector3::zeros();
+        self.integral_torque = Vector3::zeros();
     }
 
     /// Joint torques for `target`, given the model, this tick's poses and the joint state;
@@ -154,7 +171,14 @@ impl CartesianImpedance {
         let force = frame * f_local + target.force;
         let e_rot = frame.inverse_transform_vector(&e_rot);
         let w_err = frame.inverse_transform_vector(&v_err.fixed_rows::<3>(3).into_owned());
-        let torque = frame * Vector3::from_fn(|i, _| g.k_rot[i] * e_rot[i] - g.d_rot[i] * w_err[i]);
+        for i in 0..3 {
+            self.integral_torque[i] = (self.integral_torque[i] + g.ki_rot[i] * e_rot[i] * dt)
+                .clamp(-g.integral_torque_max, g.integral_torque_max);
+        }
+        let torque = frame
+            * Vector3::from_fn(|i, _| {
+                g.k_rot[i] * e_rot[i] + self.integral_torque[i] - g.d_rot[i] * w_err[i]
+            });
         let mut wrench = Vector6::zeros();
         for i in 0..3 {
             wrench[i] = force[i];

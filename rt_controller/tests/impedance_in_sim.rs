@@ -99,3 +99,67 @@ fn the_tool_reaches_a_hover_pose_above_the_bolt_and_holds_it() {
     assert!(!verdict.arm_pack_collision, "the arm touched the pack");
     assert!(!verdict.joint_limit_exceeded, "a joint limit was exceeded");
 }
+
+/// The tool's tilt off the vertical, deg, after moving from the pack scenario's start to
+/// 50 mm above bolt `bolt` and holding there for 3 s with `gains`.
+fn tilt_after_holding_above(bolt: usize, gains: ImpedanceGains) -> f64 {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let scenario = Scenario::from_file(&root.join("sim/scenarios/pack.toml")).expect("scenario");
+    let mut world = World::from_scenario(&scenario, 1).expect("world");
+    let model =
+        RobotModel::load(root.join("sim/assets/xmate7.urdf"), Some("tool_tip")).expect("model");
+    let limits = model.limits();
+    let mut safety = SafetyLayer::new(SafetyLimits::from_drives(
+        limits.effort.into(),
+        limits.velocity.into(),
+    ));
+    let q0 = JointVector::from(world.measure(0).q);
+    let start = model.link_poses(&q0).tip;
+    let head = world.truth().bolts[bolt].head_top;
+    let hover = Isometry3::from_parts(
+        Translation3::new(head[0], head[1], head[2] + 0.05),
+        start.rotation,
+    );
+    let mut law = CartesianImpedance::new(gains, q0);
+    let traj = CartesianTrajectory::new(start, hover, &MotionLimits::default());
+    let end = ((traj.duration() + 3.0) * 1000.0) as u64;
+    for tick in 0..end {
+        let state = world.measure(tick);
+        let q = JointVector::from(state.q);
+        let qd = JointVector::from(state.qd);
+        let poses = model.link_poses(&q);
+        let target = traj.sample(tick as f64 * 1e-3);
+        let tau = law.torques(&model, &poses, &q, &qd, &target, 1e-3);
+        let mut request = JointCommand::zero(tick);
+        request.tau = tau.into();
+        let gravity: [f64; NUM_JOINTS] = model.gravity_torques(&poses).into();
+        let tip: [f64; 3] = poses.tip.translation.vector.into();
+        let cmd = safety.filter(&state, &request, &gravity, &tip, SpindleDuty::Normal);
+        world.apply(&cmd);
+        world.step();
+    }
+    let axis = world.socket_tip_pose().rotation * glamx::DVec3::Z;
+    axis.angle_between(-glamx::DVec3::Z).to_degrees()
+}
+
+#[test]
+fn the_tilt_integral_keeps_the_tool_on_the_bolt_axis_where_the_spring_alone_does_not() {
+    for bolt in [3, 5, 7] {
+        let with = tilt_after_holding_above(bolt, ImpedanceGains::default());
+        let without = tilt_after_holding_above(
+            bolt,
+            ImpedanceGains {
+                ki_rot: [0.0; 3],
+                ..ImpedanceGains::default()
+            },
+        );
+        eprintln!("bolt {bolt}: tilt {with:.2} deg with the integral, {without:.2} without");
+        // At 50 mm above the head 1 deg of tilt is 0.9 mm of apparent offset to the wrist
+        // camera: the aim tolerance is 1.5 mm.
+        assert!(with < 0.8, "bolt {bolt}: {with:.2} deg with the integral");
+        assert!(
+            without > 2.0 * with,
+            "bolt {bolt}: {without:.2} deg without, {with:.2} with"
+        );
+    }
+}

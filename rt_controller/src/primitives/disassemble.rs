@@ -51,6 +51,7 @@ fn feed_gains() -> ImpedanceGains {
         k_pos: [motion.k_pos[0], motion.k_pos[1], 15_000.0],
         d_pos: [motion.d_pos[0], motion.d_pos[1], 250.0],
         ki_pos: [0.0, 0.0, 20_000.0],
+        ki_rot: [0.0; 3],
         ..motion
     }
 }

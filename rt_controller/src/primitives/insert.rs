@@ -59,6 +59,7 @@ fn gains(engaged: bool) -> ImpedanceGains {
             k_pos: [600.0, 600.0, K_AXIAL],
             d_pos: [60.0, 60.0, 60.0],
             ki_pos: [0.0; 3],
+            ki_rot: [0.0; 3],
             ..motion
         }
     } else {

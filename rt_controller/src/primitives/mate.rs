@@ -119,6 +119,9 @@ impl Mate {
             offset_mm = ?[offset.x * 1e3, offset.y * 1e3],
             corrections = self.corrections,
             hold_error_mm = ?self.hold.map(|h| (h.pose.translation.vector - t.position()) * 1e3),
+            tilt_deg = (tool_then.rotation * Vector3::z())
+                .angle(&(-self.up))
+                .to_degrees(),
             "mate look"
         );
         if residual <= p.tolerance_m {

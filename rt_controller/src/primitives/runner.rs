@@ -206,6 +206,13 @@ impl PrimitiveRunner {
                 };
                 a.max_spindle_torque = a.max_spindle_torque.max(t.state.spindle_torque.abs());
                 let progress = if t.tick >= a.deadline {
+                    tracing::debug!(
+                        kind = ?a.kind,
+                        error_mm = ?(action.target.pose.translation.vector - t.position()) * 1e3,
+                        speed_m_s = t.speed(),
+                        q = ?t.state.q,
+                        "goal timed out"
+                    );
                     Progress::Done(PrimitiveOutcome::Timeout)
                 } else {
                     progress
