@@ -5,6 +5,7 @@ pub mod bench_ipc;
 pub mod figure6;
 pub mod launch_file;
 pub mod plot;
+pub mod replay;
 pub mod summary;
 pub mod supervisor;
 pub mod trials;

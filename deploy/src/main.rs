@@ -36,6 +36,10 @@ enum Cmd {
     /// and with obstacles, on the same seeds. Writes DIR/report.md (the table), the charts,
     /// DIR/trials.csv with every trial, and each configuration's own output in DIR/<config>/.
     Figure6(Figure6Args),
+    /// Play a recording (`run --record FILE`) back through the real controller, perception
+    /// and planner, and report whether they sent the recorded commands and decisions
+    /// exactly (exit status 0) or where they first differ (exit status 1).
+    Replay(ReplayArgs),
     /// Check launch files without running them.
     Check {
         /// Launch files to check.
@@ -78,6 +82,26 @@ struct RunArgs {
     sigma_mm: Option<f64>,
     /// Print the episode (executed primitives, verdict, timing) as one JSON object instead
     /// of the tables.
+    #[arg(long)]
+    json: bool,
+    /// Record every message of the episode into this file, for `disasm replay` (the
+    /// lock-step simulator's sets only; about 3.5 MB per second of robot time, most of it
+    /// depth frames).
+    #[arg(long)]
+    record: Option<PathBuf>,
+}
+
+#[derive(Debug, clap::Args)]
+struct ReplayArgs {
+    /// The recording.
+    file: PathBuf,
+    /// Instance name; defaults to a fresh one.
+    #[arg(long)]
+    instance: Option<String>,
+    /// Keep the processes' own reports in this directory.
+    #[arg(long)]
+    reports: Option<PathBuf>,
+    /// Print the verdict as one JSON object.
     #[arg(long)]
     json: bool,
 }
@@ -167,6 +191,7 @@ fn main() -> ExitCode {
         Cmd::Run(args) => run(&args),
         Cmd::Trials(args) => trials(&args),
         Cmd::Figure6(args) => figure6(&args),
+        Cmd::Replay(args) => replay(&args),
         Cmd::Check { files } => check(&files),
         Cmd::Bench {
             bench:
@@ -235,6 +260,9 @@ fn run(args: &RunArgs) -> Result<ExitCode> {
             &["--method".to_owned(), method.clone()],
         )?;
     }
+    if let Some(file) = &args.record {
+        deploy::replay::record_into(&mut launch, file)?;
+    }
     let (result, instance) = run_once(&launch, args.instance.as_deref(), args.reports.as_ref())?;
     let machine = Machine::detect();
     if args.json {
@@ -271,6 +299,41 @@ fn run(args: &RunArgs) -> Result<ExitCode> {
         RunOutcome::Stopped => ExitCode::from(130),
         RunOutcome::Failed { .. } => ExitCode::FAILURE,
     })
+}
+
+fn replay(args: &ReplayArgs) -> Result<ExitCode> {
+    let rec = services::recording::Recording::open(&args.file)?;
+    let launch = deploy::replay::replay_set(&rec, &LaunchFile::default_set()?)?;
+    let (result, _) = run_once(&launch, args.instance.as_deref(), args.reports.as_ref())?;
+    let verdict = deploy::replay::verdict(&rec, &result.reports);
+    let verdict = match verdict {
+        Ok(v) => v,
+        Err(e) => {
+            println!("{}", summary::render(&result, &Machine::detect()));
+            return Err(e);
+        }
+    };
+    if args.json {
+        let episode = summary::episode(&result.reports, &result.robot_side);
+        let out = serde_json::json!({
+            "outcome": summary::outcome_text(&result.outcome),
+            "replay": verdict,
+            "steps": episode.map(|e| e.steps).unwrap_or_default(),
+        });
+        println!("{}", serde_json::to_string_pretty(&out)?);
+    } else {
+        if let Some(e) = summary::episode(&result.reports, &result.robot_side) {
+            println!("{}", summary::episode_table(&e));
+        }
+        println!("{}", deploy::replay::render(&verdict));
+    }
+    Ok(
+        if verdict.reproduced && result.outcome == RunOutcome::Completed {
+            ExitCode::SUCCESS
+        } else {
+            ExitCode::FAILURE
+        },
+    )
 }
 
 /// The sweep's points, checked; and the jobs, by default one per core.

@@ -82,8 +82,13 @@ impl RobotSidePorts {
 
     /// Tells everyone the episode is over after `ticks` (`EpisodeEnd`, or `Shutdown` when
     /// stopped or failed), so nobody waits for us, then stays until the followers have read
-    /// it (bounded by the peer timeout).
-    pub fn announce_end(&mut self, cfg: &EpisodeConfig, ticks: u64, kind: SimControlKind) {
+    /// it (bounded by the peer timeout). Returns the announcement.
+    pub fn announce_end(
+        &mut self,
+        cfg: &EpisodeConfig,
+        ticks: u64,
+        kind: SimControlKind,
+    ) -> SimControl {
         let end = SimControl {
             header: Header {
                 tick: ticks,
@@ -98,6 +103,7 @@ impl RobotSidePorts {
             Ok(()) => wait_for_followers_to_leave(&self.control_tx, cfg.peer_timeout),
             Err(e) => tracing::warn!("cannot announce the end of the episode: {e}"),
         }
+        end
     }
 }
 

@@ -26,7 +26,17 @@ pub mod belief_flags {
 
 /// One obstacle seen near the target, in the tool frame.
 #[repr(C)]
-#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, serde::Serialize)]
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    Default,
+    PartialEq,
+    ZeroCopySend,
+    bytemuck::Pod,
+    bytemuck::Zeroable,
+    serde::Serialize,
+)]
 #[type_name("disasm/ObstacleEstimate/v1")]
 pub struct ObstacleEstimate {
     /// Centre, m, tool frame.
@@ -42,7 +52,7 @@ pub struct ObstacleEstimate {
 /// Predicates are softmax outputs `[p_true, p_false]`, summing to one; the planner reasons
 /// with these probabilities, not with a threshold.
 #[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable)]
 #[type_name("disasm/PredicateBelief/v1")]
 pub struct PredicateBelief {
     /// `header.tick` is the tick of the frames this belief is about.

@@ -25,7 +25,16 @@ wire_enum! {
 /// Pinhole intrinsics, pixels. The optical axis is +z of the camera frame, x right, y down.
 #[repr(C)]
 #[derive(
-    Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, serde::Serialize, serde::Deserialize,
+    Debug,
+    Clone,
+    Copy,
+    Default,
+    PartialEq,
+    ZeroCopySend,
+    bytemuck::Pod,
+    bytemuck::Zeroable,
+    serde::Serialize,
+    serde::Deserialize,
 )]
 #[type_name("disasm/CameraIntrinsics/v1")]
 pub struct CameraIntrinsics {
@@ -41,7 +50,17 @@ pub struct CameraIntrinsics {
 
 /// A rigid transform: translation (m) and unit quaternion `[w, x, y, z]`.
 #[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    ZeroCopySend,
+    bytemuck::Pod,
+    bytemuck::Zeroable,
+    serde::Serialize,
+    serde::Deserialize,
+)]
 #[type_name("disasm/Pose/v1")]
 pub struct Pose {
     /// Translation, m.
@@ -67,7 +86,7 @@ impl Default for Pose {
 /// One depth image. Depth is along the optical axis, in metres; `0.0` marks a pixel without
 /// a return (dropped, out of range). Row-major, `width * height` valid entries.
 #[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable)]
 #[type_name("disasm/DepthFrame/v1")]
 pub struct DepthFrame {
     /// `header.tick` is the tick at which the image was taken.

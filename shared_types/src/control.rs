@@ -17,7 +17,7 @@ wire_enum! {
 
 /// An announcement from the simulator (or robot driver) to all participants.
 #[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable)]
 #[type_name("disasm/SimControl/v1")]
 pub struct SimControl {
     /// Sequence number, tick, publish time.

@@ -8,7 +8,18 @@ use iceoryx2::prelude::ZeroCopySend;
 /// nanoseconds. All processes of a set run on one host and share that clock, so a receiver
 /// subtracting `stamp_ns` from its own monotonic time gets the latency of that hop.
 #[repr(C)]
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, ZeroCopySend, serde::Serialize)]
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    Default,
+    PartialEq,
+    Eq,
+    ZeroCopySend,
+    bytemuck::Pod,
+    bytemuck::Zeroable,
+    serde::Serialize,
+)]
 #[type_name("disasm/Header/v1")]
 pub struct Header {
     /// Per-sender counter, starting at 0 and increasing by one per sample sent.

@@ -54,7 +54,7 @@ wire_enum! {
 /// A primitive to execute. `params` are primitive-specific (documented with each primitive
 /// controller); unused entries are zero.
 #[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable)]
 #[type_name("disasm/PrimitiveGoal/v1")]
 pub struct PrimitiveGoal {
     /// Sequence number, the tick at which the goal starts, publish time. The controller
@@ -84,7 +84,7 @@ impl PrimitiveGoal {
 
 /// Progress of the running goal, published by the controller while it runs.
 #[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable)]
 #[type_name("disasm/PrimitiveFeedback/v1")]
 pub struct PrimitiveFeedback {
     /// Sequence number, tick, publish time.
@@ -105,7 +105,7 @@ pub struct PrimitiveFeedback {
 
 /// How a goal ended.
 #[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable)]
 #[type_name("disasm/PrimitiveResult/v1")]
 pub struct PrimitiveResult {
     /// Sequence number, tick at which it ended, publish time.

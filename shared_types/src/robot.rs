@@ -27,7 +27,7 @@ pub mod robot_status {
 /// Only what real sensors give: joint encoders and torque sensors, the flange force/torque
 /// sensor, and the spindle's encoder and torque. No ground truth of the world.
 #[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable)]
 #[type_name("disasm/RobotState/v1")]
 pub struct RobotState {
     /// Sequence number, tick, publish time.
@@ -87,7 +87,7 @@ wire_enum! {
 
 /// The controller's answer to the [`RobotState`] of the same tick.
 #[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable)]
 #[type_name("disasm/JointCommand/v1")]
 pub struct JointCommand {
     /// `header.tick` names the state this command answers; the robot side applies it to

@@ -16,7 +16,7 @@ pub const TASK_MAX_BOLTS: usize = 16;
 
 /// The disassembly task.
 #[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable)]
 #[type_name("disasm/TaskSpec/v1")]
 pub struct TaskSpec {
     /// Sequence number, tick at which the task holds, publish time.
@@ -60,7 +60,7 @@ wire_enum! {
 
 /// The planner's status, published when it finishes (and whenever it changes).
 #[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable)]
 #[type_name("disasm/PlannerStatus/v1")]
 pub struct PlannerStatus {
     /// Sequence number, tick of the result it answers, publish time.

@@ -28,7 +28,7 @@ wire_enum! {
 
 /// What was true in the simulated world at tick `header.tick`.
 #[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable)]
 #[type_name("disasm/GroundTruthSample/v1")]
 pub struct GroundTruthSample {
     /// Sequence number, tick, publish time.

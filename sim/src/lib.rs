@@ -25,6 +25,7 @@ pub mod nutrunner;
 pub mod obstacles;
 pub mod pack;
 pub mod parts;
+pub mod playback;
 pub mod realtime;
 pub mod rng;
 pub mod scenario;

@@ -6,6 +6,10 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 use robot_side::EpisodeArgs;
 use services::ProcessArgs;
+use services::recording::{
+    RecordWriter, RecordedEpisode, RecordedProcess, RecordedTopic, Recording, RecordingHeader,
+};
+use sim::playback::{Playback, ReplayCheck};
 use sim::scenario::scenario_path;
 use sim::{Scenario, World};
 
@@ -90,6 +94,19 @@ struct RunArgs {
     /// command is missed (the last one held), and 20 missed ticks in a row brake the arm.
     #[arg(long)]
     realtime: bool,
+    /// Record every message of the lock-step episode into this file (see
+    /// `services::recording`); `disasm replay FILE` plays it back to the set.
+    #[arg(long, conflicts_with_all = ["realtime", "replay"])]
+    record: Option<std::path::PathBuf>,
+    /// The other processes of the set as JSON (`[{"name", "binary", "args"}]`), written
+    /// into the recording so that a replay starts them the same way; the launcher gives it.
+    #[arg(long, requires = "record")]
+    record_set: Option<String>,
+    /// Play a recording back instead of simulating: the recorded states and frames go to the
+    /// set tick by tick, and what the set sends is compared with what it sent then. The
+    /// episode (length, camera rate, seed, peers) is the recording's.
+    #[arg(long, conflicts_with = "realtime")]
+    replay: Option<std::path::PathBuf>,
 }
 
 fn main() -> ExitCode {
@@ -158,6 +175,9 @@ fn run_dataset(args: &DatasetArgs) -> ExitCode {
 }
 
 fn run_process(cli: RunArgs) -> ExitCode {
+    if let Some(path) = &cli.replay {
+        return run_replay(&cli, path);
+    }
     let mut scenario = match Scenario::from_file(&scenario_path(&cli.scenario)) {
         Ok(s) => s,
         Err(e) => {
@@ -188,14 +208,106 @@ fn run_process(cli: RunArgs) -> ExitCode {
             return ExitCode::from(2);
         }
     };
+    let recorder = match &cli.record {
+        Some(path) => match open_recording(path, cli.record_set.as_deref(), &cfg) {
+            Ok(w) => Some(w),
+            Err(e) => {
+                eprintln!("sim: {e}");
+                return ExitCode::from(2);
+            }
+        },
+        None => None,
+    };
     let realtime = cli.realtime;
     services::process::run_as("sim", services::ROBOT_SIDE_NODE, &cli.common, |ctx| {
         tracing::info!(scenario = %cli.scenario, seed = cfg.seed, realtime, "episode");
         let mut world = World::from_scenario(&scenario, cfg.seed)?;
         if realtime {
             sim::realtime::run_episode(ctx, &cfg, &mut world)
+        } else if let Some(recorder) = recorder {
+            sim::server::run_recorded_episode(ctx, &cfg, &mut world, recorder)
         } else {
             sim::server::run_episode(ctx, &cfg, &mut world)
         }
+    })
+}
+
+/// Creates the recording file with its header: the episode, our arguments, the set.
+fn open_recording(
+    path: &std::path::Path,
+    set: Option<&str>,
+    cfg: &robot_side::EpisodeConfig,
+) -> Result<RecordWriter, String> {
+    let set: Vec<RecordedProcess> = match set {
+        Some(json) => serde_json::from_str(json).map_err(|e| format!("--record-set: {e}"))?,
+        None => Vec::new(),
+    };
+    let episode = RecordedEpisode {
+        ticks: cfg.ticks,
+        camera_period_ticks: cfg.camera_period_ticks,
+        seed: cfg.seed,
+        peers: cfg.peers.iter().map(|p| (*p).to_owned()).collect(),
+    };
+    let args = std::env::args().skip(1).collect();
+    RecordWriter::create(path, &RecordingHeader::new(episode, args, set)).map_err(|e| e.to_string())
+}
+
+/// `sim --replay FILE`: the recording's episode played back to the set and checked.
+fn run_replay(cli: &RunArgs, path: &std::path::Path) -> ExitCode {
+    let rec = match Recording::open(path) {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("sim: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let e = &rec.header.episode;
+    let mut peers = Vec::new();
+    for name in &e.peers {
+        match robot_side::episode::KNOWN_PEERS
+            .iter()
+            .find(|k| **k == name.as_str())
+        {
+            Some(k) => peers.push(*k),
+            None => {
+                eprintln!(
+                    "sim: {}: unknown peer '{name}' in the recording",
+                    path.display()
+                );
+                return ExitCode::from(2);
+            }
+        }
+    }
+    let cfg = robot_side::EpisodeConfig {
+        ticks: e.ticks,
+        camera_period_ticks: e.camera_period_ticks.max(1),
+        seed: e.seed,
+        peers,
+        peer_timeout: cli.common.peer_timeout(),
+        startup_timeout: std::time::Duration::from_millis(cli.episode.startup_timeout_ms),
+    };
+    services::process::run_as("sim", services::ROBOT_SIDE_NODE, &cli.common, |ctx| {
+        tracing::info!(recording = %path.display(), seed = cfg.seed, "replay");
+        let mut playback = Playback::new(&rec);
+        let mut check = ReplayCheck::new(&rec);
+        let result = sim::server::run_lockstep(ctx, &cfg, &mut playback, &mut check);
+        let topics = check.topics();
+        let diverged = topics.iter().filter(|t| t.divergence.is_some()).count();
+        let r = &mut ctx.report;
+        r.count(
+            "replay_ticks_recorded",
+            rec.count(RecordedTopic::State) as u64,
+        );
+        r.count("replay_ticks_played", playback.ticks_played() as u64);
+        r.count("replay_topics_diverged", diverged as u64);
+        if let Some(truth) = playback.last_truth() {
+            r.count("bolts_out", u64::from(truth.bolts_out));
+        }
+        r.count("sim_time_ms", playback.ticks_played() as u64);
+        r.records = topics
+            .iter()
+            .filter_map(|t| serde_json::to_value(t).ok())
+            .collect();
+        result
     })
 }

@@ -11,6 +11,10 @@
 //! reported a primitive's result, the next tick waits for the planner's answer (a new goal,
 //! or a `Done`/`Failed` status, which ends the episode). Thinking costs no sim time, so the
 //! episode is the same however long the planner takes.
+//!
+//! The loop runs over a [`Plant`]: the simulated world, or a recording played back. Every
+//! message it sends or receives is shown to a [`BusTap`], which writes a recording
+//! (`sim --record`) or checks a replay against one (`sim --replay`).
 
 use std::time::{Duration, Instant};
 
@@ -20,10 +24,11 @@ use services::clock::{monotonic_ns, since_ns};
 use services::lockstep::{LockstepError, await_tick};
 use services::metrics::StreamHash;
 use services::process::{BodyError, ProcessContext};
+use services::recording::{BusTap, RecordWriter, RecordedTopic, frame_bytes, message_bytes};
 use services::{LatencyHistogram, OpenError, ProcessReport, Receiver, Sender, topics};
 use shared_types::{
-    CameraId, GroundTruthSample, PlanState, PlannerStatus, PrimitiveGoal, PrimitiveResult,
-    RobotState, SimControlKind,
+    CameraId, DepthFrame, GroundTruthSample, JointCommand, PlanState, PlannerStatus,
+    PrimitiveFeedback, PrimitiveGoal, PrimitiveResult, RobotState, SimControlKind, TaskSpec,
 };
 
 use crate::world::World;
@@ -36,6 +41,8 @@ pub struct SimPorts {
     pub truth_tx: Sender<GroundTruthSample>,
     /// `primitive/result`, the controller's results (the lock-step barrier's trigger).
     pub result_rx: Receiver<PrimitiveResult>,
+    /// `primitive/feedback`, the controller's progress reports (recorded, not waited for).
+    pub feedback_rx: Receiver<PrimitiveFeedback>,
     /// `planner/status`, the planner's last answer.
     pub status_rx: Receiver<PlannerStatus>,
 }
@@ -48,17 +55,10 @@ impl SimPorts {
             robot: RobotSidePorts::open(p)?,
             truth_tx: p.sender(&topics::TRUTH_STATE)?,
             result_rx: p.receiver(&topics::PRIMITIVE_RESULT)?,
+            feedback_rx: p.receiver(&topics::PRIMITIVE_FEEDBACK)?,
             status_rx: p.receiver(&topics::PLANNER_STATUS)?,
         })
     }
-}
-
-/// Counters every lock-step episode reports.
-pub fn report_world(ctx: &mut ProcessContext, world: &World, ticks: u64, frames: u64) {
-    let r = &mut ctx.report;
-    r.count("ticks", ticks);
-    r.count("frames", frames);
-    report_verdict(r, world);
 }
 
 /// The world's side of every report, lock-step or real-time: sim time and the verdict.
@@ -69,11 +69,85 @@ pub fn report_verdict(r: &mut ProcessReport, world: &World) {
     r.count("arm_pack_contacts", verdict.arm_pack_contact_ticks);
 }
 
+/// What the lock-step loop drives: the simulated [`World`], or a recorded robot side played
+/// back ([`crate::playback`]). The loop, its waits and its order are the same for both, so a
+/// replay puts the set through the very protocol the recording saw.
+pub trait Plant {
+    /// The task, announced before tick 0.
+    fn task_spec(&mut self) -> Result<TaskSpec, BodyError>;
+    /// The robot's state at `tick`.
+    fn measure(&mut self, tick: u64) -> Result<RobotState, BodyError>;
+    /// The frame `camera` takes at this (camera) tick.
+    fn render(&mut self, camera: CameraId, frame: &mut DepthFrame) -> Result<(), BodyError>;
+    /// The ground truth at this camera tick.
+    fn truth_sample(&mut self, out: &mut GroundTruthSample) -> Result<(), BodyError>;
+    /// The controller's command for this tick.
+    fn apply(&mut self, cmd: &JointCommand);
+    /// One tick on.
+    fn step(&mut self);
+}
+
+impl Plant for World {
+    fn task_spec(&mut self) -> Result<TaskSpec, BodyError> {
+        Ok(World::task_spec(self))
+    }
+    fn measure(&mut self, tick: u64) -> Result<RobotState, BodyError> {
+        Ok(World::measure(self, tick))
+    }
+    fn render(&mut self, camera: CameraId, frame: &mut DepthFrame) -> Result<(), BodyError> {
+        World::render(self, camera, frame);
+        Ok(())
+    }
+    fn truth_sample(&mut self, out: &mut GroundTruthSample) -> Result<(), BodyError> {
+        World::truth_sample(self, out);
+        Ok(())
+    }
+    fn apply(&mut self, cmd: &JointCommand) {
+        World::apply(self, cmd);
+    }
+    fn step(&mut self) {
+        World::step(self);
+    }
+}
+
 /// Runs one lock-step episode of `world` and fills the process report.
 pub fn run_episode(
     ctx: &mut ProcessContext,
     cfg: &EpisodeConfig,
     world: &mut World,
+) -> Result<(), BodyError> {
+    let result = run_lockstep(ctx, cfg, world, &mut ());
+    report_verdict(&mut ctx.report, world);
+    result
+}
+
+/// [`run_episode`], and every message it sends or receives written to `recorder`.
+pub fn run_recorded_episode(
+    ctx: &mut ProcessContext,
+    cfg: &EpisodeConfig,
+    world: &mut World,
+    mut recorder: RecordWriter,
+) -> Result<(), BodyError> {
+    let result = run_lockstep(ctx, cfg, world, &mut recorder);
+    report_verdict(&mut ctx.report, world);
+    let written = recorder.finish()?;
+    tracing::info!(
+        records = written.records,
+        bytes = written.bytes,
+        "recording written"
+    );
+    ctx.report.count("recorded_messages", written.records);
+    ctx.report.count("recorded_bytes", written.bytes);
+    result
+}
+
+/// The lock-step loop over any [`Plant`], every message shown to `tap`; fills the report's
+/// protocol counters and latencies (`ticks`, `frames`, hashes, round trips).
+pub fn run_lockstep<P: Plant, T: BusTap>(
+    ctx: &mut ProcessContext,
+    cfg: &EpisodeConfig,
+    plant: &mut P,
+    tap: &mut T,
 ) -> Result<(), BodyError> {
     let mut ports = SimPorts::open(ctx)?;
     ports.robot.wait_for_peers(cfg, &ctx.stop)?;
@@ -92,9 +166,9 @@ pub fn run_episode(
             },
         truth_tx,
         result_rx,
+        feedback_rx,
         status_rx,
     } = &mut ports;
-    task_tx.send(&world.task_spec())?;
     // The planner owes an answer after the first belief, and after every result.
     let mut owed = wants("planner");
     let mut last_goal = 0u64;
@@ -117,20 +191,27 @@ pub fn run_episode(
     let mut state_hash = StreamHash::default();
     let mut command_hash = StreamHash::default();
 
-    let result: Result<(), LockstepError> = (|| {
+    let result: Result<(), BodyError> = (|| {
+        let task = plant.task_spec()?;
+        task_tx.send(&task)?;
+        tap.tap(RecordedTopic::Task, message_bytes(&task));
         for tick in 0..cfg.ticks {
-            let state = world.measure(tick);
+            let state = plant.measure(tick)?;
             hash_state(&mut state_hash, &state);
             let sent_at = monotonic_ns();
             state_tx.send(&state)?;
+            tap.tap(RecordedTopic::State, message_bytes(&state));
             let camera_tick = tick % cfg.camera_period_ticks == 0;
             if camera_tick {
-                world.render(CameraId::Wrist, &mut wrist_frame);
-                world.render(CameraId::Global, &mut global_frame);
+                plant.render(CameraId::Wrist, &mut wrist_frame)?;
+                plant.render(CameraId::Global, &mut global_frame)?;
                 wrist_tx.send(&wrist_frame)?;
                 global_tx.send(&global_frame)?;
-                world.truth_sample(&mut truth);
+                plant.truth_sample(&mut truth)?;
                 truth_tx.send(&truth)?;
+                tap.tap(RecordedTopic::Wrist, frame_bytes(&wrist_frame));
+                tap.tap(RecordedTopic::Global, frame_bytes(&global_frame));
+                tap.tap(RecordedTopic::Truth, message_bytes(&truth));
                 frames += 1;
             }
             if wants("rt_controller") {
@@ -144,16 +225,24 @@ pub fn run_episode(
                 command_hash.add_f64s(&cmd.tau);
                 command_hash.add_f64s(&[cmd.spindle_setpoint]);
                 command_hash.add_u64(u64::from(cmd.spindle_mode));
-                world.apply(&cmd);
+                // Feedback goes out before the command of its tick, like results.
+                while let Some(f) = feedback_rx.try_recv()? {
+                    tap.tap(RecordedTopic::Feedback, message_bytes(&f));
+                }
+                tap.tap(RecordedTopic::Command, message_bytes(&cmd));
+                plant.apply(&cmd);
             }
             if camera_tick && wants("perception") {
-                await_tick(belief_rx, tick, "perception", cfg.peer_timeout, &ctx.stop)?;
+                let belief =
+                    await_tick(belief_rx, tick, "perception", cfg.peer_timeout, &ctx.stop)?;
+                tap.tap(RecordedTopic::Belief, message_bytes(&belief));
                 belief_round_trip.record_ns(since_ns(sent_at));
                 beliefs += 1;
             }
             if wants("planner") {
                 // Results go out before the command of their tick: all of tick k are here.
-                while result_rx.try_recv()?.is_some() {
+                while let Some(r) = result_rx.try_recv()? {
+                    tap.tap(RecordedTopic::Result, message_bytes(&r));
                     owed = true;
                 }
                 if owed {
@@ -164,22 +253,24 @@ pub fn run_episode(
                         tick,
                         cfg.peer_timeout,
                         &ctx.stop,
+                        tap,
                     )?;
                     owed = false;
                     answers += 1;
                     if let PlannerAnswer::Finished(state) = answer {
-                        world.step();
+                        plant.step();
                         ticks += 1;
                         finished = Some(state);
                         break;
                     }
                 } else {
                     while let Some(g) = goal_rx.try_recv()? {
+                        tap.tap(RecordedTopic::Goal, message_bytes(&g));
                         last_goal = last_goal.max(g.goal_id);
                     }
                 }
             }
-            world.step();
+            plant.step();
             ticks += 1;
         }
         Ok(())
@@ -193,9 +284,11 @@ pub fn run_episode(
     } else {
         SimControlKind::EpisodeEnd
     };
-    ports.robot.announce_end(cfg, ticks, end);
-    report_world(ctx, world, ticks, frames);
+    let announced = ports.robot.announce_end(cfg, ticks, end);
+    tap.tap(RecordedTopic::Control, message_bytes(&announced));
     let r = &mut ctx.report;
+    r.count("ticks", ticks);
+    r.count("frames", frames);
     r.count("beliefs_awaited", beliefs);
     r.count("planner_answers", answers);
     r.count(
@@ -210,7 +303,7 @@ pub fn run_episode(
         cmd_hop.summary(),
         belief_round_trip.summary(),
     ];
-    result.map_err(Into::into)
+    result
 }
 
 /// How the planner answered.
@@ -230,16 +323,19 @@ fn await_planner(
     tick: u64,
     timeout: Duration,
     stop: &services::ShutdownFlag,
+    tap: &mut impl BusTap,
 ) -> Result<PlannerAnswer, LockstepError> {
     let deadline = Instant::now() + timeout;
     loop {
         while let Some(g) = goal_rx.try_recv()? {
+            tap.tap(RecordedTopic::Goal, message_bytes(&g));
             if g.goal_id > *last_goal {
                 *last_goal = g.goal_id;
                 return Ok(PlannerAnswer::Goal);
             }
         }
         while let Some(st) = status_rx.try_recv()? {
+            tap.tap(RecordedTopic::Status, message_bytes(&st));
             if let Ok(state @ (PlanState::Done | PlanState::Failed)) = st.state() {
                 return Ok(PlannerAnswer::Finished(state));
             }
