@@ -403,8 +403,16 @@ fn data_set_samples_agree_with_the_estimator() {
     let mut est = estimator();
     let mut compared = 0;
     for index in 0..60 {
-        let label =
-            sim::dataset::make_sample(&s, &model, 17, index, (0.03, 0.08), &mut frame).unwrap();
+        let label = sim::dataset::make_sample(
+            &s,
+            &model,
+            17,
+            index,
+            (0.03, 0.08),
+            sim::dataset::Sampling::Boundary,
+            &mut frame,
+        )
+        .unwrap();
         // Nothing within 5 mm of the clearance zone: the head is in plain view.
         if label.obstacles.iter().any(|o| o.gap_mm < 5.0) {
             continue;

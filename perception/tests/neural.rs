@@ -48,6 +48,7 @@ fn the_committed_nets_meet_their_accuracy_on_a_fresh_data_set() {
         out: out.clone(),
         hover_m: (0.03, 0.08),
         jobs: 2,
+        sampling: sim::dataset::Sampling::Boundary,
     };
     sim::dataset::generate(&scenario, &path, &options, |_| {}).unwrap();
     let data = Dataset::open(&out).unwrap();

@@ -29,6 +29,9 @@ pub struct DatasetMeta {
     pub clearance_zone_radius_mm: f64,
     /// Hover height range, mm.
     pub hover_mm: [f64; 2],
+    /// How offsets and gaps were drawn: `boundary` (the training mixture) or `uniform`.
+    #[serde(default = "boundary")]
+    pub sampling: String,
     /// Depth noise of the images (the scenario's).
     pub depth_std_m: f64,
     /// See `depth_std_m`.
@@ -63,4 +66,8 @@ pub fn write_npy_f32(path: &Path, shape: &[usize], data: &[f32]) -> std::io::Res
     out.extend_from_slice(header.as_bytes());
     out.extend(data.iter().flat_map(|v| v.to_le_bytes()));
     std::fs::write(path, out)
+}
+
+fn boundary() -> String {
+    "boundary".to_owned()
 }

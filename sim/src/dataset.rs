@@ -29,6 +29,10 @@
 //! those add a second obstacle outside the zone as a distractor. Both labels come out near
 //! 50 % and independent.
 //!
+//! With [`Sampling::Uniform`] the offset is uniform in [0, 10] mm and the first obstacle's gap
+//! uniform from on the axis to 15 mm outside the zone: a set with no weight on the
+//! boundaries, for scoring the nets on the situations as they come.
+//!
 //! Files in the output directory:
 //!
 //! - `images/NNNNNN.npy`: one image per sample, NumPy format 1.0, little-endian `float32`,
@@ -72,6 +76,32 @@ pub struct DatasetOptions {
     pub hover_m: (f64, f64),
     /// Worker threads.
     pub jobs: usize,
+    /// How offsets and obstacle gaps are drawn.
+    pub sampling: Sampling,
+}
+
+/// How a data set draws the lateral offset and the obstacles' gaps to the clearance zone.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Sampling {
+    /// The training mixture of the module's doc: half the offsets and 40 % of the gaps
+    /// within a fraction of a millimetre of the labels' boundaries, both labels near 50 %.
+    #[default]
+    Boundary,
+    /// Offsets uniform in [0, 10] mm and gaps uniform from on the axis to 15 mm outside the
+    /// zone: the situations as they come, with no weight on the boundaries.
+    Uniform,
+}
+
+impl std::str::FromStr for Sampling {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "boundary" => Ok(Self::Boundary),
+            "uniform" => Ok(Self::Uniform),
+            _ => Err(format!("boundary or uniform, got '{s}'")),
+        }
+    }
 }
 
 /// Why a data set could not be written.
@@ -182,7 +212,10 @@ pub fn sample_seed(seed: u64, index: usize) -> u64 {
 }
 
 /// The lateral offset of a sample, m: the mixture of the module's doc.
-fn draw_offset(rng: &mut Rng, tolerance: f64) -> f64 {
+fn draw_offset(rng: &mut Rng, tolerance: f64, sampling: Sampling) -> f64 {
+    if sampling == Sampling::Uniform {
+        return rng.range(0.0, 10.0e-3);
+    }
     let u = rng.uniform();
     let (lo, hi) = if u < 0.3 {
         (0.0, tolerance)
@@ -197,7 +230,10 @@ fn draw_offset(rng: &mut Rng, tolerance: f64) -> f64 {
 }
 
 /// The gap of an obstacle's footprint to the clearance zone, m (negative inside).
-fn draw_gap(rng: &mut Rng, zone: f64) -> f64 {
+fn draw_gap(rng: &mut Rng, zone: f64, sampling: Sampling) -> f64 {
+    if sampling == Sampling::Uniform {
+        return rng.range(-zone, 15.0e-3);
+    }
     let u = rng.uniform();
     if u < 0.3 {
         // Intruding: from on the head's axis to 3 mm inside.
@@ -296,6 +332,7 @@ pub fn make_sample(
     seed: u64,
     index: usize,
     hover_m: (f64, f64),
+    sampling: Sampling,
     frame: &mut DepthFrame,
 ) -> Result<SampleLabel, DatasetError> {
     let episode = sample_seed(seed, index);
@@ -321,7 +358,7 @@ pub fn make_sample(
         let k = kind(&mut rng);
         let yaw = rng.range(0.0, std::f64::consts::TAU);
         let dir = rng.range(0.0, std::f64::consts::TAU);
-        let gap = draw_gap(&mut rng, zone);
+        let gap = draw_gap(&mut rng, zone, sampling);
         let probe = obstacle_spec(k, block, [0.0; 2], yaw);
         let xy = place_at_distance(&probe, yaw, [0.0; 2], dir, zone + gap);
         obstacles.push(obstacle_spec(k, block, xy, yaw));
@@ -352,7 +389,7 @@ pub fn make_sample(
     let bolt = [head.x, head.y];
     let q = (0..10)
         .find_map(|_| {
-            let r = draw_offset(&mut rng, tolerance);
+            let r = draw_offset(&mut rng, tolerance, sampling);
             let a = rng.range(0.0, std::f64::consts::TAU);
             let hover = rng.range(hover_m.0, hover_m.1);
             let yaw = rng.range(-45f64, 45.0).to_radians();
@@ -492,6 +529,7 @@ pub fn generate(
                             options.seed,
                             index,
                             options.hover_m,
+                            options.sampling,
                             &mut frame,
                         )?;
                         let path = images.join(format!("{index:06}.npy"));
@@ -541,6 +579,7 @@ pub fn generate(
         engagement_tolerance_mm: scenario.nutrunner.engagement_tolerance() * 1e3,
         clearance_zone_radius_mm: scenario.nutrunner.clearance_zone_radius() * 1e3,
         hover_mm: [lo * 1e3, hi * 1e3],
+        sampling: format!("{:?}", options.sampling).to_lowercase(),
         depth_std_m: scenario.noise.depth_std_m,
         depth_std_per_m2: scenario.noise.depth_std_per_m2,
         dropout: scenario.noise.dropout,

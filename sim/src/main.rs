@@ -67,6 +67,11 @@ struct DatasetArgs {
     /// Worker threads.
     #[arg(long, default_value_t = 1)]
     jobs: usize,
+    /// How offsets and obstacle gaps are drawn: `boundary` (the training mixture, half of
+    /// the samples within a fraction of a millimetre of a label's boundary) or `uniform`
+    /// (offsets uniform in [0, 10] mm, gaps uniform from the axis to 15 mm outside the zone).
+    #[arg(long, default_value = "boundary")]
+    sampling: sim::dataset::Sampling,
 }
 
 #[derive(Debug, clap::Args)]
@@ -146,6 +151,7 @@ fn run_dataset(args: &DatasetArgs) -> ExitCode {
         out: args.out.clone(),
         hover_m: (hover_min * 1e-3, hover_max * 1e-3),
         jobs: args.jobs,
+        sampling: args.sampling,
     };
     let progress = |done: usize| eprintln!("sim dataset: {done} of {}", args.n);
     match sim::dataset::generate(&scenario, &path, &options, progress) {

@@ -20,6 +20,16 @@ fn temp_dir(name: &str) -> PathBuf {
 }
 
 fn make(name: &str, n: usize, seed: u64, jobs: usize) -> PathBuf {
+    make_with(name, n, seed, jobs, sim::dataset::Sampling::Boundary)
+}
+
+fn make_with(
+    name: &str,
+    n: usize,
+    seed: u64,
+    jobs: usize,
+    sampling: sim::dataset::Sampling,
+) -> PathBuf {
     let path = scenario_file("obstacle");
     let s = Scenario::from_file(&path).unwrap();
     let out = temp_dir(name);
@@ -29,6 +39,7 @@ fn make(name: &str, n: usize, seed: u64, jobs: usize) -> PathBuf {
         out: out.clone(),
         hover_m: (0.03, 0.08),
         jobs,
+        sampling,
     };
     generate(&s, &path, &options, |_| {}).unwrap();
     out
@@ -165,6 +176,27 @@ fn labels_are_balanced_with_many_samples_at_the_boundaries_and_every_obstacle_ki
             .any(|o| o["settled"] == true)
     });
     assert!(settled > 0.05, "{settled} settled");
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
+fn a_uniform_set_spreads_offsets_and_gaps_evenly_and_says_so() {
+    let dir = make_with("uniform", 160, 11, 2, sim::dataset::Sampling::Uniform);
+    let all = labels(&dir);
+    let offsets: Vec<f64> = all.iter().filter_map(|l| l["offset_mm"].as_f64()).collect();
+    assert_eq!(offsets.len(), 160);
+    assert!(
+        offsets.iter().all(|o| (0.0..=10.05).contains(o)),
+        "{offsets:?}"
+    );
+    // Uniform in [0, 10] mm: about a tenth within 0.5 mm of the tolerance, not half.
+    let near = offsets.iter().filter(|o| (*o - 1.5).abs() < 0.5).count() as f64 / 160.0;
+    assert!(near < 0.2, "{near} near the tolerance");
+    let far = offsets.iter().filter(|o| **o > 5.0).count() as f64 / 160.0;
+    assert!((0.35..0.65).contains(&far), "{far} beyond 5 mm");
+    let meta: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("meta.json")).unwrap()).unwrap();
+    assert_eq!(meta["sampling"], "uniform");
     std::fs::remove_dir_all(dir).unwrap();
 }
 
