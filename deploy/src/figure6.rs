@@ -1,5 +1,5 @@
 //! `disasm figure6`: the paper's Figure 6 (a) to (d) from one command. Both methods, without
-//! and with obstacles, the same seeds at every point; one table, four charts and all the
+//! and with obstacles (sigma the obstacle's placement), the same seeds at every point; one table, four charts and all the
 //! trials in one CSV.
 
 use std::fmt::Write as _;
@@ -10,7 +10,7 @@ use anyhow::{Context, Result};
 use services::ShutdownFlag;
 
 use crate::launch_file::LaunchFile;
-use crate::trials::{self, PointSummary, TrialsConfig, TrialsOutcome};
+use crate::trials::{self, PointSummary, Sweep, TrialsConfig, TrialsOutcome};
 
 /// What to run: every configuration gets these points, trials, seeds and jobs.
 #[derive(Debug, Clone)]
@@ -53,6 +53,13 @@ pub fn run(base: &LaunchFile, cfg: &FigureConfig, stop: &ShutdownFlag) -> Result
                     method: method.into(),
                     sigmas_mm: cfg.sigmas_mm.clone(),
                     obstacles,
+                    // The paper's runs with obstacles place the obstacle at N(0, sigma^2)
+                    // around the bolt, the pose known.
+                    sweep: if obstacles {
+                        Sweep::Obstacle { pose_sigma_mm: 0.0 }
+                    } else {
+                        Sweep::Pose
+                    },
                     scenario: if obstacles { "obstacle" } else { "inaccurate" }.into(),
                     trials: cfg.trials,
                     seed: cfg.seed,
@@ -120,7 +127,10 @@ fn table(cfg: &FigureConfig, results: &[(bool, &str, TrialsOutcome)], wall_s: f6
         .flat_map(|(_, _, o)| o.points.iter().map(|p| p.max_insert_torque_nm))
         .fold(0.0, f64::max);
     let mut out = format!(
-        "# Figure 6: success rate and steps against the coarse pose's error\n\n\
+        "# Figure 6: success rate and steps against sigma\n\n\
+         Without obstacles sigma is the coarse pose's error (N(0, sigma^2) on the bolt's \
+         position); with obstacles it is the obstacle's placement around the bolt, the pose \
+         known, as in the paper. \
          {} trials per point, seeds {}..{} at every point and for both methods, {} at a time; \
          {trials} trials in {:.0} s wall. Largest Insert torque of any trial: {max_torque:.2} Nm.\n\n",
         cfg.trials,

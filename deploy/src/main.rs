@@ -80,6 +80,10 @@ struct RunArgs {
     /// `disasm trials` is `run --scenario S --seed N --sigma-mm X --method M`).
     #[arg(long)]
     sigma_mm: Option<f64>,
+    /// Standard deviation of the obstacles' placement around their bolt, mm (the
+    /// simulator's; a trial of `disasm trials --obstacles` sets it).
+    #[arg(long)]
+    obstacle_sigma_mm: Option<f64>,
     /// Print the episode (executed primitives, verdict, timing) as one JSON object instead
     /// of the tables.
     #[arg(long)]
@@ -114,9 +118,14 @@ struct TrialsArgs {
     /// The points: standard deviations of the coarse pose's error, mm.
     #[arg(long, value_delimiter = ',', default_values_t = [0.0, 0.5, 1.0, 2.0, 3.0, 4.0, 5.0])]
     sigma_mm: Vec<f64>,
-    /// With an obstacle near the bolt (the obstacle scenario instead of inaccurate).
+    /// The paper's runs with obstacles: sigma is the obstacle's placement around the bolt
+    /// (the obstacle scenario), the coarse pose's error held at --pose-sigma-mm. (Without
+    /// it, and with --scenario, sigma is the coarse pose's error.)
     #[arg(long)]
     obstacles: bool,
+    /// With --obstacles: the coarse pose's error at every point, mm (the paper: 0).
+    #[arg(long, requires = "obstacles", default_value_t = 0.0)]
+    pose_sigma_mm: f64,
     /// Another scenario: `pack` (a trial succeeds when every bolt is out) or a TOML file.
     #[arg(long, conflicts_with = "obstacles")]
     scenario: Option<String>,
@@ -250,6 +259,9 @@ fn run(args: &RunArgs) -> Result<ExitCode> {
     if let Some(sigma) = args.sigma_mm {
         sim_args.extend(["--sigma-mm".to_owned(), sigma.to_string()]);
     }
+    if let Some(sigma) = args.obstacle_sigma_mm {
+        sim_args.extend(["--obstacle-sigma-mm".to_owned(), sigma.to_string()]);
+    }
     if !sim_args.is_empty() {
         add_args(&mut launch, "sim", &sim_args)?;
     }
@@ -354,6 +366,19 @@ fn trials(args: &TrialsArgs) -> Result<ExitCode> {
         method: args.method.clone(),
         sigmas_mm: args.sigma_mm.clone(),
         obstacles: args.obstacles || matches!(args.scenario.as_deref(), Some("obstacle" | "pack")),
+        sweep: if args.obstacles {
+            if !(args.pose_sigma_mm.is_finite() && args.pose_sigma_mm >= 0.0) {
+                anyhow::bail!(
+                    "--pose-sigma-mm must be a finite number >= 0, got {}",
+                    args.pose_sigma_mm
+                );
+            }
+            deploy::trials::Sweep::Obstacle {
+                pose_sigma_mm: args.pose_sigma_mm,
+            }
+        } else {
+            deploy::trials::Sweep::Pose
+        },
         scenario: args.scenario.clone().unwrap_or_else(|| {
             if args.obstacles {
                 "obstacle"

@@ -1,11 +1,13 @@
-//! `disasm trials`: the paper's Figure 6 experiment, success rate and steps against the
-//! coarse pose's error, many episodes per point, each the whole process set on an instance
-//! of its own.
+//! `disasm trials`: the paper's Figure 6 experiment, success rate and steps against sigma,
+//! many episodes per point, each the whole process set on an instance of its own.
 //!
 //! Trial `i` of a point runs seed `seed + i` (the same seeds at every sigma and for both
-//! methods, so points and methods are compared on the same bolts, hex angles and noise),
-//! the `inaccurate` scenario, or `obstacle` with `--obstacles`, with the simulator's
-//! `--sigma-mm` and the planner's `--method`. Trials run in parallel, `jobs` at a time.
+//! methods, so points and methods are compared on the same bolts, hex angles and noise) with
+//! the planner's `--method`. Sigma is what the paper sweeps ([`Sweep`]): without obstacles,
+//! the coarse pose's error (the `inaccurate` scenario, the simulator's `--sigma-mm`); with
+//! obstacles, the obstacle's placement around the bolt (the `obstacle` scenario, the
+//! simulator's `--obstacle-sigma-mm`, the pose's error held fixed). Trials run in parallel,
+//! `jobs` at a time.
 //! Every trial ends: the simulator's episode budget (the scenario's 40 s of sim time) bounds
 //! it, and a trial that ends without the bolt out gets a [`FailureReason`].
 
@@ -32,6 +34,8 @@ pub struct TrialsConfig {
     pub sigmas_mm: Vec<f64>,
     /// With obstacles (the `obstacles` column and the report's title).
     pub obstacles: bool,
+    /// What sigma is.
+    pub sweep: Sweep,
     /// The simulator's scenario: `inaccurate`, `obstacle` (with `--obstacles`), or any
     /// other (`pack`, a file).
     pub scenario: String,
@@ -43,6 +47,45 @@ pub struct TrialsConfig {
     pub jobs: usize,
     /// Where `trials.csv`, `summary.json` and `report.md` go.
     pub out: PathBuf,
+}
+
+/// What a point's sigma is the standard deviation of.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Sweep {
+    /// The coarse pose's error, N(0, sigma^2) on the bolt's position (the paper's runs
+    /// without obstacles; any scenario).
+    Pose,
+    /// The obstacle's placement, N(0, sigma^2) around the bolt, with the coarse pose's error
+    /// held at `pose_sigma_mm` (the paper's runs with obstacles: 0).
+    Obstacle {
+        /// The coarse pose's error at every point, mm.
+        pose_sigma_mm: f64,
+    },
+}
+
+impl Sweep {
+    /// The simulator's arguments for a point.
+    fn sim_args(self, sigma_mm: f64) -> Vec<String> {
+        match self {
+            Sweep::Pose => vec!["--sigma-mm".into(), sigma_mm.to_string()],
+            Sweep::Obstacle { pose_sigma_mm } => vec![
+                "--sigma-mm".into(),
+                pose_sigma_mm.to_string(),
+                "--obstacle-sigma-mm".into(),
+                sigma_mm.to_string(),
+            ],
+        }
+    }
+
+    /// What sigma is, in words.
+    pub fn describe(self) -> String {
+        match self {
+            Sweep::Pose => "sigma: the coarse pose's error".into(),
+            Sweep::Obstacle { pose_sigma_mm } => format!(
+                "sigma: the obstacle's placement around the bolt; the coarse pose's error {pose_sigma_mm} mm"
+            ),
+        }
+    }
 }
 
 /// Why a trial did not take the bolt out.
@@ -161,10 +204,9 @@ fn launch_for(
             scenario.into(),
             "--seed".into(),
             seed.to_string(),
-            "--sigma-mm".into(),
-            sigma_mm.to_string(),
         ],
     )?;
+    crate::launch_file::add_args(&mut launch, "sim", &cfg.sweep.sim_args(sigma_mm))?;
     crate::launch_file::add_args(
         &mut launch,
         "planner",
@@ -291,9 +333,10 @@ pub(crate) fn write_csv(path: &Path, rows: &[TrialRow]) -> Result<()> {
 
 fn report(cfg: &TrialsConfig, points: &[PointSummary], rows: &[TrialRow], wall_s: f64) -> String {
     let mut out = format!(
-        "# Trials: {} {} obstacles\n\n{} trials per point, seeds {}..{}, {} at a time, {:.0} s wall.\n\n",
+        "# Trials: {} {} obstacles\n\n{}; {} trials per point, seeds {}..{}, {} at a time, {:.0} s wall.\n\n",
         cfg.method,
         if cfg.obstacles { "with" } else { "without" },
+        cfg.sweep.describe(),
         cfg.trials,
         cfg.seed,
         cfg.seed + cfg.trials as u64,
@@ -327,13 +370,13 @@ fn report(cfg: &TrialsConfig, points: &[PointSummary], rows: &[TrialRow], wall_s
         for r in failed.iter().take(MAX_LISTED_FAILURES) {
             out.push_str(&format!(
                 "- sigma {} mm, seed {}: {} after {} steps: \
-                 `disasm run --scenario {scenario} --seed {} --sigma-mm {} --method {}`\n",
+                 `disasm run --scenario {scenario} --seed {} {} --method {}`\n",
                 r.sigma_mm,
                 r.seed,
                 r.failure_reason.map_or("?", FailureReason::as_str),
                 r.steps,
                 r.seed,
-                r.sigma_mm,
+                cfg.sweep.sim_args(r.sigma_mm).join(" "),
                 r.method
             ));
         }
@@ -468,7 +511,8 @@ pub fn run(base: &LaunchFile, cfg: &TrialsConfig, stop: &ShutdownFlag) -> Result
         .collect();
     write_csv(&cfg.out.join("trials.csv"), &rows)?;
     let summary = serde_json::json!({
-        "method": cfg.method, "obstacles": cfg.obstacles, "trials": cfg.trials,
+        "method": cfg.method, "obstacles": cfg.obstacles, "sigma": cfg.sweep.describe(),
+        "trials": cfg.trials,
         "seed": cfg.seed, "jobs": cfg.jobs, "wall_s": wall_s, "points": points,
     });
     let path = cfg.out.join("summary.json");

@@ -92,6 +92,10 @@ struct RunArgs {
     /// `[coarse_pose] sigma_m` (the paper's sigma; `disasm trials` sweeps it).
     #[arg(long)]
     sigma_mm: Option<f64>,
+    /// Standard deviation of every obstacle's placement around its bolt, mm, instead of the
+    /// scenario's `[[obstacles]] sigma_m` (the paper's sigma of the runs with obstacles).
+    #[arg(long)]
+    obstacle_sigma_mm: Option<f64>,
     /// Length (default: the scenario's), peers, start-up bound.
     #[command(flatten)]
     episode: EpisodeArgs,
@@ -197,6 +201,22 @@ fn run_process(cli: RunArgs) -> ExitCode {
             return ExitCode::from(2);
         }
         scenario.coarse_pose.sigma_m = sigma * 1e-3;
+    }
+    if let Some(sigma) = cli.obstacle_sigma_mm {
+        if !(sigma.is_finite() && sigma >= 0.0) {
+            eprintln!("sim: --obstacle-sigma-mm must be a finite number >= 0, got {sigma}");
+            return ExitCode::from(2);
+        }
+        if scenario.obstacles.is_empty() {
+            eprintln!(
+                "sim: --obstacle-sigma-mm: scenario '{}' has no obstacles",
+                cli.scenario
+            );
+            return ExitCode::from(2);
+        }
+        for o in &mut scenario.obstacles {
+            o.sigma_m = sigma * 1e-3;
+        }
     }
     if let Some(urdf) = &cli.urdf {
         // Relative to where the command runs, like any path on a command line.

@@ -112,6 +112,10 @@ fn figure6_runs_both_methods_with_and_without_obstacles_into_one_table() {
     assert!(rows[0][2].starts_with("100.0 %"), "{report}");
     assert!(rows[1][2].starts_with("100.0 %"), "{report}");
     assert!(rows[1][3].starts_with("0.0 %"), "{report}");
+    // With obstacles sigma places the obstacle, the pose known: the block lies on or by the
+    // bolt and the neurosymbolic method pushes it away first, the paper's Approach, Push,
+    // Insert, Disassemble.
+    assert!(rows[0][4].starts_with("100.0 % (4.00)"), "{report}");
     let csv = std::fs::read_to_string(out.join("trials.csv")).expect("trials.csv");
     assert_eq!(csv.lines().count(), 1 + 8, "{csv}");
     for config in [
