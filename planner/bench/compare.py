@@ -69,6 +69,7 @@ def main():
     ap.add_argument("--ours-args", default="", help="extra arguments for our planner, e.g. '--preferred'")
     ap.add_argument("--no-pyperplan", action="store_true", help="skip pyperplan")
     ap.add_argument("--no-fd", action="store_true", help="skip Fast Downward")
+    ap.add_argument("--target", type=float, default=50.0, help="speed-up over pyperplan to report problems below (default 50)")
     args = ap.parse_args()
 
     if not args.planner.is_file():
@@ -133,7 +134,7 @@ def main():
             ms = lambda v: f"{v * 1000:.1f}" if v is not None else "-"
             num = lambda v: f"{v}" if v is not None else "-"
             fms = lambda v: f"{v:.2f}" if v is not None else "-"
-            speed = f"{pp / ours:.0f}" if pp and ours else "-"
+            speed = f"{pp / ours:.1f}" if pp and ours else "-"
             rel = f"{ours / fdt:.2f}" if fdt and ours else "-"
             print(f"{name:<22} {ms(ours):>9} {num(ours_len):>4} {fms(ours_search):>9} | {ms(pp):>12} {num(pp_len):>4} {fms(pp_search):>9} | {ms(fdt):>8} {num(fd_len):>4} | {speed:>6} {rel:>7}", flush=True)
 
@@ -143,9 +144,17 @@ def main():
     print()
     print(f"solved: ours {sum(1 for r in rows if r[1])}/{len(rows)}, pyperplan {sum(1 for r in rows if r[4])}/{len(rows)}, FD {sum(1 for r in rows if r[7])}/{len(rows)}")
     if both:
-        speedups = [p / o for o, p in both]
+        # Per-problem ratio of whole-call times (pyperplan / ours), over problems both solved.
+        ratios = sorted(((r[4] / r[1], r[0]) for r in rows if r[1] and r[4]), key=lambda x: x[0])
+        speedups = [x for x, _ in ratios]
         gm = math.exp(sum(math.log(s) for s in speedups) / len(speedups))
-        print(f"vs pyperplan (whole call, {len(both)} problems): geometric mean {gm:.0f}x faster, min {min(speedups):.0f}x, max {max(speedups):.0f}x")
+        lo, lo_name = ratios[0]
+        below = [(x, n) for x, n in ratios if x < args.target]
+        print(f"vs pyperplan (whole call, {len(both)} problems): per-problem ratio pyperplan/ours:")
+        print(f"  geometric mean {gm:.1f}x, median {statistics.median(speedups):.1f}x, min {lo:.1f}x ({lo_name}), max {speedups[-1]:.0f}x")
+        print(f"  below {args.target:g}x: {len(below)} of {len(ratios)} problems" + (":" if below else ""))
+        for x, n in below:
+            print(f"    {n:<22} {x:6.1f}x")
     if search_both:
         ss = [p / o for o, p in search_both if o > 0]
         gm = math.exp(sum(math.log(s) for s in ss) / len(ss))

@@ -42,13 +42,15 @@ pub fn prune_irrelevant(task: &mut Task, keep: &[FactId]) {
     // achievers[lit]: actions that can make the literal true (add f for pos, delete f for neg),
     // unconditionally or in a conditional effect.
     let mut achievers: Vec<Vec<u32>> = vec![Vec::new(); 2 * nf];
+    let mut lits: Vec<usize> = Vec::new();
     for (i, a) in task.actions.iter().enumerate() {
-        let mut lits: Vec<usize> = a
-            .add
-            .iter()
-            .map(|&f| pos(f))
-            .chain(a.del.iter().map(|&f| neg(f)))
-            .collect();
+        lits.clear();
+        lits.extend(
+            a.add
+                .iter()
+                .map(|&f| pos(f))
+                .chain(a.del.iter().map(|&f| neg(f))),
+        );
         for c in &a.cond {
             lits.extend(
                 c.add
@@ -59,7 +61,7 @@ pub fn prune_irrelevant(task: &mut Task, keep: &[FactId]) {
         }
         lits.sort_unstable();
         lits.dedup();
-        for l in lits {
+        for &l in &lits {
             achievers[l].push(i as u32);
         }
     }
@@ -94,42 +96,38 @@ pub fn prune_irrelevant(task: &mut Task, keep: &[FactId]) {
 
     let mut new_id = vec![u32::MAX; nf];
     let mut facts = Vec::new();
-    for (f, name) in task.facts.iter().enumerate() {
+    for (f, name) in std::mem::take(&mut task.facts).into_iter().enumerate() {
         if relevant[f] {
             new_id[f] = facts.len() as FactId;
-            facts.push(name.clone());
+            facts.push(name);
         }
     }
-    let remap = |v: &[FactId]| -> Vec<FactId> {
-        v.iter()
-            .filter(|&&f| relevant[f as usize])
-            .map(|&f| new_id[f as usize])
-            .collect()
+    // Drops irrelevant facts and renumbers the rest, keeping the order.
+    let remap = |v: &mut Vec<FactId>| {
+        v.retain(|&f| relevant[f as usize]);
+        for f in v.iter_mut() {
+            *f = new_id[*f as usize];
+        }
     };
     let mut actions = Vec::new();
-    for (a, _) in task
-        .actions
-        .iter()
+    for (mut b, _) in std::mem::take(&mut task.actions)
+        .into_iter()
         .zip(&action_relevant)
         .filter(|(_, r)| **r)
     {
-        let mut b = a.clone();
         // Preconditions of relevant actions are relevant by construction.
-        b.pre = remap(&a.pre);
-        b.pre_neg = remap(&a.pre_neg);
-        b.add = remap(&a.add);
-        b.del = remap(&a.del);
-        b.cond = a
-            .cond
-            .iter()
-            .map(|c| CondEffect {
-                pre: remap(&c.pre),
-                pre_neg: remap(&c.pre_neg),
-                add: remap(&c.add),
-                del: remap(&c.del),
-            })
-            .filter(|c| !c.add.is_empty() || !c.del.is_empty())
-            .collect();
+        remap(&mut b.pre);
+        remap(&mut b.pre_neg);
+        remap(&mut b.add);
+        remap(&mut b.del);
+        for c in &mut b.cond {
+            remap(&mut c.pre);
+            remap(&mut c.pre_neg);
+            remap(&mut c.add);
+            remap(&mut c.del);
+        }
+        b.cond
+            .retain(|c: &CondEffect| !c.add.is_empty() || !c.del.is_empty());
         actions.push(b);
     }
     let mut init = State::empty(facts.len());
@@ -138,8 +136,8 @@ pub fn prune_irrelevant(task: &mut Task, keep: &[FactId]) {
             init.insert(new_id[f as usize]);
         }
     }
-    task.goal = remap(&task.goal);
-    task.goal_neg = remap(&task.goal_neg);
+    remap(&mut task.goal);
+    remap(&mut task.goal_neg);
     task.facts = facts;
     task.actions = actions;
     task.init = init;

@@ -34,10 +34,14 @@ impl<'a> Grounder<'a> {
         });
         let mut actions = Vec::new();
         let groups = std::mem::take(&mut self.groups);
+        // Scratch bindings, reused for every instance and effect group.
+        let mut b: Vec<ObjId> = Vec::new();
+        let mut gb: Vec<ObjId> = Vec::new();
         for &ii in &order {
             let inst = &self.instances[ii];
             let action = &self.domain.actions[inst.action];
-            let mut b = inst.binding.clone();
+            b.clear();
+            b.extend_from_slice(&inst.binding);
             b.resize(action.num_slots, UNBOUND);
             let pre = self.ground_formula(&action.pre, true, &mut b, &facts);
             let Some(disjuncts) = dnf(&pre) else {
@@ -56,7 +60,8 @@ impl<'a> Grounder<'a> {
             let mut del = Vec::new();
             let mut cond = Vec::new();
             for g in &groups[ii] {
-                let mut gb = g.binding.clone();
+                gb.clear();
+                gb.extend_from_slice(&g.binding);
                 let c = gf_and(
                     g.conds
                         .iter()
@@ -103,19 +108,29 @@ impl<'a> Grounder<'a> {
                 name.push_str(&self.problem.objects[o as usize].0);
             }
             name.push(')');
-            for conj in disjuncts {
+            // One action per disjunct; the last one takes the shared parts instead of copies.
+            let n = disjuncts.len();
+            for (k, conj) in disjuncts.into_iter().enumerate() {
                 let (pre, pre_neg) = split_lits(&conj);
-                let mut add = add.clone();
-                let mut del = del.clone();
+                let (mut add, mut del, cond, name) = if k + 1 == n {
+                    (
+                        std::mem::take(&mut add),
+                        std::mem::take(&mut del),
+                        std::mem::take(&mut cond),
+                        std::mem::take(&mut name),
+                    )
+                } else {
+                    (add.clone(), del.clone(), cond.clone(), name.clone())
+                };
                 add.retain(|f| !pre.contains(f));
                 del.retain(|f| !pre_neg.contains(f));
                 actions.push(GroundAction {
-                    name: name.clone(),
+                    name,
                     pre,
                     pre_neg,
                     add,
                     del,
-                    cond: cond.clone(),
+                    cond,
                     cost: inst.cost,
                     log_prob: 0.0,
                 });

@@ -69,6 +69,25 @@ pub(super) fn dnf(f: &GF) -> Option<Vec<Conj>> {
             }
             Some(out)
         }
+        // The common case, a conjunction of literals: the same sorted, deduplicated conjunction
+        // the general product below builds one literal at a time, or nothing if it contains a
+        // fact and its negation.
+        GF::And(parts) if parts.iter().all(|p| matches!(p, GF::Lit(..))) => {
+            let mut c: Conj = parts
+                .iter()
+                .filter_map(|p| match *p {
+                    GF::Lit(x, pol) => Some((x, pol)),
+                    _ => None,
+                })
+                .collect();
+            c.sort_unstable();
+            c.dedup();
+            if c.windows(2).any(|w| w[0].0 == w[1].0) {
+                Some(Vec::new())
+            } else {
+                Some(vec![c])
+            }
+        }
         GF::And(parts) => {
             let mut acc: Vec<Conj> = vec![Vec::new()];
             for p in parts {

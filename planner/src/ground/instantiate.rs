@@ -25,17 +25,32 @@ impl<'a> Grounder<'a> {
         }
     }
 
+    /// Calls `f` with the ground instance of `atom` under `binding`, built in a scratch atom
+    /// (no allocation per lookup).
+    fn with_ground<R>(
+        &self,
+        atom: &Atom,
+        binding: &[ObjId],
+        f: impl FnOnce(&GroundAtom) -> R,
+    ) -> R {
+        let mut g = self.scratch.borrow_mut();
+        g.pred = atom.pred;
+        g.args.clear();
+        g.args
+            .extend(atom.args.iter().map(|t| Self::term_value(t, binding)));
+        f(&g)
+    }
+
     /// Does `f` (with polarity `pol`) hold in the relaxation? Quantified slots are bound in
     /// `binding` as they are expanded, so it must have room for all of the action's slots.
     pub(super) fn relaxed_holds(&self, f: &Formula, pol: bool, binding: &mut Vec<ObjId>) -> bool {
         match f {
             Formula::True => pol,
             Formula::Atom(a) => {
-                let g = Self::ground_atom(a, binding);
                 if self.fluent[a.pred] {
-                    !pol || self.reach.contains(&g)
+                    !pol || self.with_ground(a, binding, |g| self.reach.contains(g))
                 } else {
-                    self.init.contains(&g) == pol
+                    self.with_ground(a, binding, |g| self.init.contains(g)) == pol
                 }
             }
             Formula::Eq(a, b) => {
@@ -120,10 +135,9 @@ impl<'a> Grounder<'a> {
                 }
             }
             Formula::Atom(a) => {
-                let g = Self::ground_atom(a, binding);
                 if self.fluent[a.pred] {
-                    match facts.get(&g) {
-                        Some(&id) => GF::Lit(id, pol),
+                    match self.with_ground(a, binding, |g| facts.get(g).copied()) {
+                        Some(id) => GF::Lit(id, pol),
                         None => {
                             if pol {
                                 GF::False
@@ -132,7 +146,7 @@ impl<'a> Grounder<'a> {
                             }
                         }
                     }
-                } else if self.init.contains(&g) == pol {
+                } else if self.with_ground(a, binding, |g| self.init.contains(g)) == pol {
                     GF::True
                 } else {
                     GF::False

@@ -110,4 +110,6 @@ struct Grounder<'a> {
     /// Per action: the precondition is a conjunction of literals, so a binding that passes the
     /// join but fails the precondition fails for good (static or equality literal).
     simple_pre: Vec<bool>,
+    /// Scratch atom for set lookups (see `with_ground`).
+    scratch: std::cell::RefCell<GroundAtom>,
 }

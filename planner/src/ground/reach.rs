@@ -65,6 +65,10 @@ impl<'a> Grounder<'a> {
             groups: Vec::new(),
             param_objs: Vec::new(),
             simple_pre: domain.actions.iter().map(|a| is_simple(&a.pre)).collect(),
+            scratch: std::cell::RefCell::new(GroundAtom {
+                pred: 0,
+                args: Vec::new(),
+            }),
         };
         g.param_objs = domain
             .actions
@@ -77,13 +81,13 @@ impl<'a> Grounder<'a> {
             })
             .collect();
         for a in problem.init.iter().chain(&opts.uncertain) {
-            g.add_atom(a.clone());
+            g.add_atom(a);
         }
         g
     }
 
-    pub(super) fn add_atom(&mut self, a: GroundAtom) -> bool {
-        if self.reach.contains(&a) {
+    pub(super) fn add_atom(&mut self, a: &GroundAtom) -> bool {
+        if self.reach.contains(a) {
             return false;
         }
         let idx = self.atoms[a.pred].len() as u32;
@@ -92,8 +96,8 @@ impl<'a> Grounder<'a> {
                 list.push(idx);
             }
         }
-        self.atoms[a.pred].push(a.args.clone().into_boxed_slice());
-        self.reach.insert(a);
+        self.atoms[a.pred].push(a.args.as_slice().into());
+        self.reach.insert(a.clone());
         true
     }
 
@@ -128,23 +132,32 @@ impl<'a> Grounder<'a> {
         }
         let mut atoms = Vec::new();
         collect(&action.pre, &mut atoms);
-        let vars_of = |a: &Atom| -> Vec<usize> {
-            a.args
-                .iter()
-                .filter_map(|t| if let Term::Var(v) = t { Some(*v) } else { None })
-                .collect()
-        };
+        // Variables of each atom, in argument order (repeats kept), computed once.
+        let vars: Vec<Vec<usize>> = atoms
+            .iter()
+            .map(|a: &Atom| {
+                a.args
+                    .iter()
+                    .filter_map(|t| if let Term::Var(v) = t { Some(*v) } else { None })
+                    .collect()
+            })
+            .collect();
+        let mut bound: Vec<usize> = Vec::new();
+        let mut rest: Vec<usize> = Vec::new();
         let orders: Vec<Vec<usize>> = (0..atoms.len())
             .map(|first| {
-                let mut order = vec![first];
-                let mut bound: Vec<usize> = vars_of(&atoms[first]);
-                let mut rest: Vec<usize> = (0..atoms.len()).filter(|&i| i != first).collect();
+                let mut order = Vec::with_capacity(atoms.len());
+                order.push(first);
+                bound.clear();
+                bound.extend_from_slice(&vars[first]);
+                rest.clear();
+                rest.extend((0..atoms.len()).filter(|&i| i != first));
                 while !rest.is_empty() {
                     let (k, _) = rest
                         .iter()
                         .enumerate()
                         .map(|(k, &i)| {
-                            let vs = vars_of(&atoms[i]);
+                            let vs = &vars[i];
                             let shared = vs.iter().filter(|v| bound.contains(v)).count();
                             let consts = atoms[i].args.len() - vs.len();
                             (k, (shared + consts) * 16 + 15 - vs.len().min(15))
@@ -152,21 +165,22 @@ impl<'a> Grounder<'a> {
                         .max_by_key(|&(k, score)| (score, usize::MAX - k))
                         .unwrap_or((0, 0));
                     let i = rest.remove(k);
-                    bound.extend(vars_of(&atoms[i]));
+                    bound.extend_from_slice(&vars[i]);
                     order.push(i);
                 }
                 order
             })
             .collect();
+        let mut seen: Vec<usize> = Vec::new();
         let fresh = orders
             .iter()
             .map(|order: &Vec<usize>| {
-                let mut seen: Vec<usize> = Vec::new();
+                seen.clear();
                 order
                     .iter()
                     .map(|&i| {
                         let mut f = Vec::new();
-                        for v in vars_of(&atoms[i]) {
+                        for &v in &vars[i] {
                             if !seen.contains(&v) {
                                 seen.push(v);
                                 f.push(v);
@@ -253,13 +267,16 @@ impl<'a> Grounder<'a> {
     /// Enables pending instances and conditional effects that now hold in the relaxation,
     /// repeating until nothing changes (atoms added here may enable more of them).
     pub(super) fn process_pending(&mut self) -> Result<()> {
+        // Scratch binding, reused for every check.
+        let mut b: Vec<ObjId> = Vec::new();
         loop {
             let mut changed = false;
             let pending = std::mem::take(&mut self.pending);
             let domain = self.domain;
             for (ai, binding) in pending {
                 let action = &domain.actions[ai];
-                let mut b = binding.clone();
+                b.clear();
+                b.extend_from_slice(&binding);
                 b.resize(action.num_slots, UNBOUND);
                 if !self.relaxed_holds(&action.pre, true, &mut b) {
                     if !self.simple_pre[ai] {
@@ -284,19 +301,25 @@ impl<'a> Grounder<'a> {
                 changed = true;
             }
             let effects = std::mem::take(&mut self.pending_effects);
+            // Out of `self` while atoms are added (nothing below reads or changes them).
+            let groups = std::mem::take(&mut self.groups);
             for (inst, gi) in effects {
-                let group = &self.groups[inst][gi];
-                let mut b = group.binding.clone();
-                let conds = group.conds.clone();
-                if conds.iter().all(|c| self.relaxed_holds(c, true, &mut b)) {
-                    let adds = self.groups[inst][gi].add.clone();
-                    for a in adds {
+                let group = &groups[inst][gi];
+                b.clear();
+                b.extend_from_slice(&group.binding);
+                if group
+                    .conds
+                    .iter()
+                    .all(|c| self.relaxed_holds(c, true, &mut b))
+                {
+                    for a in &group.add {
                         changed |= self.add_atom(a);
                     }
                 } else {
                     self.pending_effects.push((inst, gi));
                 }
             }
+            self.groups = groups;
             if !changed {
                 return Ok(());
             }
