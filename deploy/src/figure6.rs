@@ -27,6 +27,16 @@ pub struct FigureConfig {
     pub out: PathBuf,
 }
 
+/// What sigma is in each half of the figure: the paper's runs with obstacles place the
+/// obstacle at N(0, sigma^2) around the bolt, the pose known.
+fn sweep(obstacles: bool) -> Sweep {
+    if obstacles {
+        Sweep::Obstacle { pose_sigma_mm: 0.0 }
+    } else {
+        Sweep::Pose
+    }
+}
+
 /// The methods, in the order of the table's columns.
 const METHODS: [&str; 2] = ["neurosymbolic", "classic"];
 
@@ -53,13 +63,7 @@ pub fn run(base: &LaunchFile, cfg: &FigureConfig, stop: &ShutdownFlag) -> Result
                     method: method.into(),
                     sigmas_mm: cfg.sigmas_mm.clone(),
                     obstacles,
-                    // The paper's runs with obstacles place the obstacle at N(0, sigma^2)
-                    // around the bolt, the pose known.
-                    sweep: if obstacles {
-                        Sweep::Obstacle { pose_sigma_mm: 0.0 }
-                    } else {
-                        Sweep::Pose
-                    },
+                    sweep: sweep(obstacles),
                     scenario: if obstacles { "obstacle" } else { "inaccurate" }.into(),
                     trials: cfg.trials,
                     seed: cfg.seed,
@@ -106,6 +110,7 @@ pub fn run(base: &LaunchFile, cfg: &FigureConfig, stop: &ShutdownFlag) -> Result
                 &format!("Success rate, {with} obstacles"),
                 &format!("Mean steps, {with} obstacles"),
             ],
+            sweep(obstacles),
             &series,
         ));
     }

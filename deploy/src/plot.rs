@@ -64,6 +64,8 @@ pub struct Series {
 pub struct Chart {
     /// Its caption.
     pub title: String,
+    /// The x axis' label.
+    pub x_label: String,
     /// The y axis' label.
     pub y_label: String,
     /// The y axis' range.
@@ -99,7 +101,7 @@ pub fn draw(path: &Path, chart: &Chart) -> Result<(), String> {
         .build_cartesian_2d(x_range, chart.y_range.clone())
         .map_err(|e| fail(&e))?;
     cc.configure_mesh()
-        .x_desc("sigma of the coarse pose error (mm)")
+        .x_desc(chart.x_label.as_str())
         .y_desc(&chart.y_label)
         .label_style(("sans-serif", 15))
         .axis_desc_style(("sans-serif", 17))
@@ -143,6 +145,7 @@ mod tests {
         let path = dir.join("success.png");
         let chart = Chart {
             title: "success".into(),
+            x_label: "sigma (mm)".into(),
             y_label: "success rate (%)".into(),
             y_range: 0.0..105.0,
             series: vec![Series {

@@ -77,6 +77,14 @@ impl Sweep {
         }
     }
 
+    /// The charts' x axis.
+    pub fn axis_label(self) -> &'static str {
+        match self {
+            Sweep::Pose => "sigma of the coarse pose's error (mm)",
+            Sweep::Obstacle { .. } => "sigma of the obstacle's placement around the bolt (mm)",
+        }
+    }
+
     /// What sigma is, in words.
     pub fn describe(self) -> String {
         match self {
@@ -409,6 +417,7 @@ pub fn draw_charts(
     dir: &Path,
     prefix: &str,
     titles: [&str; 2],
+    sweep: Sweep,
     series: &[(String, &[PointSummary])],
 ) -> String {
     let line = |f: fn(&PointSummary) -> f64| -> Vec<crate::plot::Series> {
@@ -429,6 +438,7 @@ pub fn draw_charts(
             format!("{prefix}success.png"),
             crate::plot::Chart {
                 title: titles[0].into(),
+                x_label: sweep.axis_label().into(),
                 y_label: "success rate (%)".into(),
                 y_range: 0.0..105.0,
                 series: line(|p| 100.0 * p.success_rate),
@@ -438,6 +448,7 @@ pub fn draw_charts(
             format!("{prefix}steps.png"),
             crate::plot::Chart {
                 title: titles[1].into(),
+                x_label: sweep.axis_label().into(),
                 y_label: "mean steps".into(),
                 y_range: 0.0..(max_steps + 1.0).ceil(),
                 series: line(|p| p.mean_steps),
@@ -528,6 +539,7 @@ pub fn run(base: &LaunchFile, cfg: &TrialsConfig, stop: &ShutdownFlag) -> Result
             &format!("Success rate, {obstacles} obstacles"),
             &format!("Mean steps, {obstacles} obstacles"),
         ],
+        cfg.sweep,
         &[(cfg.method.clone(), &points)],
     ));
     let path = cfg.out.join("report.md");
