@@ -490,6 +490,10 @@ pub fn run(base: &LaunchFile, cfg: &TrialsConfig, stop: &ShutdownFlag) -> Result
                     }
                     let (sigma, seed, launch) = &work[k];
                     let row = run_trial(launch, cfg, *sigma, *seed, k, stop);
+                    if stop.is_requested() {
+                        // Cut short by the stop: not a result.
+                        break;
+                    }
                     if let Ok(mut rows) = rows.lock() {
                         rows[k] = Some(row);
                     }
@@ -507,7 +511,15 @@ pub fn run(base: &LaunchFile, cfg: &TrialsConfig, stop: &ShutdownFlag) -> Result
         .flatten()
         .collect::<Result<_>>()?;
     if rows.len() < work.len() {
-        anyhow::bail!("stopped after {} of {} trials", rows.len(), work.len());
+        // Hours of trials are not thrown away: the finished ones are kept.
+        let path = cfg.out.join("trials.csv");
+        write_csv(&path, &rows)?;
+        anyhow::bail!(
+            "stopped after {} of {} trials; the finished ones are in {}",
+            rows.len(),
+            work.len(),
+            path.display()
+        );
     }
     let wall_s = t0.elapsed().as_secs_f64();
     let points: Vec<PointSummary> = cfg

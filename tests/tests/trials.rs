@@ -172,3 +172,44 @@ fn trials_write_one_row_per_episode_and_the_methods_differ_where_the_pose_is_off
         "{neuro:?}"
     );
 }
+
+#[test]
+fn trials_stopped_by_sigint_keep_the_finished_ones() {
+    let dir = scratch("trials_stopped");
+    let out = dir.join("stopped");
+    let run = start(
+        &bin("disasm"),
+        &[
+            "trials",
+            "--sigma-mm",
+            "0",
+            "--trials",
+            "40",
+            "--seed",
+            "10",
+            "--jobs",
+            "2",
+            "--out",
+            out.to_str().expect("utf-8 path"),
+        ],
+        &dir,
+        "stopped",
+    );
+    // The progress line counts finished trials: stop once three are in.
+    run.wait_for_stderr(" 3/40,", WATCHDOG);
+    signal(run.child.id() as i32, libc::SIGINT);
+    let done = run.finish(WATCHDOG);
+    assert!(!done.status.success(), "a stopped sweep is not a success");
+    assert!(
+        done.stderr.contains("stopped after") && done.stderr.contains("trials.csv"),
+        "{}",
+        done.stderr
+    );
+    let csv = std::fs::read_to_string(out.join("trials.csv")).expect("trials.csv kept");
+    let rows: Vec<&str> = csv.lines().skip(1).collect();
+    assert!((3..40).contains(&rows.len()), "{csv}");
+    // Every kept row is a finished episode, not one cut short by the stop.
+    for r in &rows {
+        assert!(r.contains(",true,3,"), "{r}");
+    }
+}
