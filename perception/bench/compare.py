@@ -36,12 +36,14 @@ def ort_latency(models: pathlib.Path, grids: np.ndarray, frames: int) -> dict:
         ort.InferenceSession(str(models / f"{p}.onnx"), opts, providers=["CPUExecutionProvider"])
         for p in ("target_aim", "target_clear")
     ]
+    # `perception pillars` writes every plane of the grid; each net takes its first C.
+    planes = [s.get_inputs()[0].shape[1] for s in sessions]
     times = []
     for k in range(WARM_UP + frames):
         x = grids[k % len(grids)][None]
         t0 = time.perf_counter_ns()
-        for s in sessions:
-            s.run(None, {"pillars": x})
+        for s, c in zip(sessions, planes):
+            s.run(None, {"pillars": x[:, :c]})
         if k >= WARM_UP:
             times.append(time.perf_counter_ns() - t0)
     us = np.array(times) / 1000.0

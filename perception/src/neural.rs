@@ -3,7 +3,8 @@
 //!
 //! Each model is an ONNX file (`target_aim.onnx`, `target_clear.onnx` in a models directory;
 //! `perception/models/` ships trained ones, `perception/training/` makes them) that takes
-//! the pillar grid `f32[1, 7, 32, 32]` and gives `f32[1, 2]`, the calibrated softmax
+//! the pillar grid `f32[1, 7, 32, 32]` (the point features) or `f32[1, 10, 32, 32]` (with the
+//! geometry's head estimate, see [`crate::pillars`]) and gives `f32[1, 2]`, the calibrated softmax
 //! `[p_true, p_false]`. Loading reads, checks, optimises and plans each model once; a frame
 //! then costs one `run` per net, in a state kept from frame to frame.
 //!
@@ -23,6 +24,9 @@ use crate::pillars::PillarGrid;
 
 /// The input shape every model must declare (a symbolic batch dimension is fixed to 1).
 pub const INPUT_SHAPE: [usize; 4] = crate::pillars::SHAPE;
+/// The channel counts a net may take: the grid's first [`crate::pillars::BASE_CHANNELS`] or
+/// all [`crate::pillars::CHANNELS`] planes.
+pub const INPUT_CHANNELS: [usize; 2] = [crate::pillars::BASE_CHANNELS, crate::pillars::CHANNELS];
 /// Probabilities are kept this far from 0 and 1: the planner takes their logarithm.
 const P_FLOOR: f32 = 1e-4;
 
@@ -92,6 +96,8 @@ pub enum ModelError {
 struct PredicateNet {
     name: &'static str,
     state: TypedSimpleState,
+    /// Planes of the pillar grid it takes.
+    channels: usize,
 }
 
 impl PredicateNet {
@@ -110,9 +116,10 @@ impl PredicateNet {
             .with_ignore_value_info(true)
             .model_for_path(&path)
             .map_err(load_err)?;
-        check_input(&path, &model)?;
+        let channels = check_input(&path, &model)?;
+        let shape = [1, channels, INPUT_SHAPE[2], INPUT_SHAPE[3]];
         let typed = model
-            .with_input_fact(0, f32::fact(INPUT_SHAPE).into())
+            .with_input_fact(0, f32::fact(shape).into())
             .and_then(|m| m.into_typed())
             .map_err(load_err)?;
         check_output(&path, &typed)?;
@@ -121,10 +128,14 @@ impl PredicateNet {
             .and_then(|m| m.into_runnable())
             .map_err(load_err)?;
         let state = TypedSimpleState::new(&plan).map_err(load_err)?;
-        Ok(Self { name, state })
+        Ok(Self {
+            name,
+            state,
+            channels,
+        })
     }
 
-    /// `p_true` of this predicate on `input` (an `INPUT_SHAPE` tensor).
+    /// `p_true` of this predicate on `input` (its `channels` planes of the grid).
     fn run(&mut self, tick: u64, input: &TValue) -> Result<f32, ModelError> {
         let err = |reason: String| ModelError::Run {
             predicate: self.name,
@@ -153,9 +164,10 @@ impl PredicateNet {
     }
 }
 
-/// The input must be a single f32 tensor of `INPUT_SHAPE`, or of that shape with a symbolic
-/// batch dimension.
-fn check_input(path: &Path, model: &InferenceModel) -> Result<(), ModelError> {
+/// The input must be a single f32 tensor of `INPUT_SHAPE` or of its first
+/// [`crate::pillars::BASE_CHANNELS`] planes, or of such a shape with a symbolic batch
+/// dimension. Gives the channels.
+fn check_input(path: &Path, model: &InferenceModel) -> Result<usize, ModelError> {
     let found = |m: &InferenceModel| {
         m.input_fact(0)
             .map(|f| format!("{f:?}"))
@@ -179,15 +191,23 @@ fn check_input(path: &Path, model: &InferenceModel) -> Result<(), ModelError> {
     if fact.shape.is_open() || dims.len() != INPUT_SHAPE.len() {
         return Err(bad());
     }
+    let channels = match dims[1].as_ref().map(|d| d.to_i64()) {
+        Some(Ok(n)) => INPUT_CHANNELS
+            .into_iter()
+            .find(|&c| c as i64 == n)
+            .ok_or_else(bad)?,
+        _ => return Err(bad()),
+    };
     for (i, (dim, want)) in dims.iter().zip(INPUT_SHAPE).enumerate() {
         match dim.as_ref().map(|d| d.to_i64()) {
+            _ if i == 1 => {}
             Some(Ok(n)) if n == want as i64 => {}
             // A symbolic batch dimension is fixed to 1 by the input fact.
             Some(Err(_)) | None if i == 0 => {}
             _ => return Err(bad()),
         }
     }
-    Ok(())
+    Ok(channels)
 }
 
 fn check_output(path: &Path, model: &TypedModel) -> Result<(), ModelError> {
@@ -258,17 +278,27 @@ impl NeuralPredicates {
         if !self.grid.build(geometry) {
             return Err(ModelError::NoPackTop { tick });
         }
-        // One tensor for both nets (a `TValue` is shared, not copied).
-        let input: TValue = Tensor::from_shape(&INPUT_SHAPE, self.grid.as_slice())
-            .map_err(|e| ModelError::Run {
-                predicate: "the pillar grid",
-                tick,
-                reason: format!("{e:#}"),
-            })?
-            .into();
+        // Each net's planes of the grid; one tensor for both when they take the same (a
+        // `TValue` is shared, not copied).
+        let tensor = |channels: usize| -> Result<TValue, ModelError> {
+            let shape = [1, channels, INPUT_SHAPE[2], INPUT_SHAPE[3]];
+            Ok(Tensor::from_shape(&shape, self.grid.planes(channels))
+                .map_err(|e| ModelError::Run {
+                    predicate: "the pillar grid",
+                    tick,
+                    reason: format!("{e:#}"),
+                })?
+                .into())
+        };
+        let aim_input = tensor(self.aim.channels)?;
+        let clear_input = if self.clear.channels == self.aim.channels {
+            aim_input.clone()
+        } else {
+            tensor(self.clear.channels)?
+        };
         Ok(PredicateProbabilities {
-            aim: self.aim.run(tick, &input)?,
-            clear: self.clear.run(tick, &input)?,
+            aim: self.aim.run(tick, &aim_input)?,
+            clear: self.clear.run(tick, &clear_input)?,
         })
     }
 

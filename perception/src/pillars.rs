@@ -14,6 +14,14 @@
 //! the points' mean offset from the cell centre along x and y (in cells, -0.5 to 0.5), then
 //! the cell centre's x and y (in units of the grid's half-width). Heights come from
 //! [`WristGeometry`]'s plane fit, so the grid can be built only when it found the pack top.
+//!
+//! Three more channels ([`GEOMETRY_CHANNELS`]) carry the geometry's own estimate of the bolt
+//! head (the hexagon fit, a fraction of a tenth of a millimetre on a clear view, but fooled by
+//! an obstacle on or beside the head): each cell's distance to the estimated head centre (in
+//! units of the grid's half-width), the head's lateral offset from the tool axis (in 5 mm,
+//! clipped to 3) in every cell, and 1 in every cell when a head was found (all three 0 when
+//! not). A net takes either the first [`BASE_CHANNELS`] planes (the nets trained before these
+//! channels existed) or all [`CHANNELS`]; the net learns when to trust the fit.
 
 use crate::geometry::WristGeometry;
 
@@ -21,10 +29,17 @@ use crate::geometry::WristGeometry;
 pub const GRID: usize = 32;
 /// Cell width, m.
 pub const CELL_M: f64 = 1.5e-3;
+/// Channels per cell from the points.
+pub const BASE_CHANNELS: usize = 7;
+/// Channels from the geometry's head estimate, after the base ones.
+pub const GEOMETRY_CHANNELS: usize = 3;
 /// Channels per cell.
-pub const CHANNELS: usize = 7;
-/// The nets' input shape: `[1, CHANNELS, GRID, GRID]`.
+pub const CHANNELS: usize = BASE_CHANNELS + GEOMETRY_CHANNELS;
+/// The grid's shape: `[1, CHANNELS, GRID, GRID]`; a net's input is its first
+/// [`BASE_CHANNELS`] or all [`CHANNELS`] planes.
 pub const SHAPE: [usize; 4] = [1, CHANNELS, GRID, GRID];
+/// Unit of the head-offset channel, m.
+const OFFSET_UNIT_M: f32 = 5.0e-3;
 /// Heights are clipped to this range above the pack top, m (the tool and the far floor
 /// carry no information for the predicates).
 const HEIGHT_RANGE_M: (f32, f32) = (-0.02, 0.04);
@@ -95,11 +110,39 @@ impl PillarGrid {
                 self.data[c * plane + i] = v;
             }
         }
+        let head = geometry
+            .last_head()
+            .map(|h| [h.centre.x as f32, h.centre.y as f32]);
+        for i in 0..plane {
+            let (ix, iy) = (i % GRID, i / GRID);
+            let values = match head {
+                Some([hx, hy]) => {
+                    let (cx, cy) = (
+                        (ix as f32 + 0.5 - half) * cell,
+                        (iy as f32 + 0.5 - half) * cell,
+                    );
+                    [
+                        (hx - cx).hypot(hy - cy) / (half * cell),
+                        (hx.hypot(hy) / OFFSET_UNIT_M).min(3.0),
+                        1.0,
+                    ]
+                }
+                None => [0.0; GEOMETRY_CHANNELS],
+            };
+            for (c, v) in values.into_iter().enumerate() {
+                self.data[(BASE_CHANNELS + c) * plane + i] = v;
+            }
+        }
         any
     }
 
-    /// The grid as the nets take it: `SHAPE`, row-major.
+    /// The grid: `SHAPE`, row-major.
     pub fn as_slice(&self) -> &[f32] {
         &self.data
+    }
+
+    /// Its first `channels` planes: the input of a net of `[1, channels, GRID, GRID]`.
+    pub fn planes(&self, channels: usize) -> &[f32] {
+        &self.data[..channels.min(CHANNELS) * GRID * GRID]
     }
 }

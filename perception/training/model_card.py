@@ -28,6 +28,8 @@ def pct(x: float) -> str:
 def write(record_path: pathlib.Path, out: pathlib.Path) -> None:
     r = json.loads(record_path.read_text())
     s = r["splits"]
+    channels = r.get("channels", 7)
+    chans = r.get("chans", [16, 16, 32, 32])
     lines = [
         "# Model card: the neural predicates `target_aim` and `target_clear`",
         "",
@@ -43,14 +45,27 @@ def write(record_path: pathlib.Path, out: pathlib.Path) -> None:
         "",
         "## Model",
         "",
-        "- Input `pillars`: `f32[1, 7, 32, 32]`, the wrist depth image re-projected around the",
+        f"- Input `pillars`: `f32[1, {channels}, 32, 32]`, the wrist depth image re-projected around the",
         "  tool axis (`perception/src/pillars.rs`): 1.5 mm cells over 48 x 48 mm in the tool",
         "  frame, each with occupancy, mean and largest height above the fitted pack top, the",
-        "  points' mean offset within the cell, and the cell's position. The process builds it",
-        "  per frame; `perception pillars` writes it for a data set with the same code.",
-        "- Four 3x3 convolution + batch-norm + ReLU blocks (16, 16, 32, 32 channels; 2x2",
+        "  points' mean offset within the cell, and the cell's position"
+        + (
+            "; then three planes from the\n  geometry's hexagon fit of the head (each cell's distance to the estimated head centre,\n"
+            "  the estimated lateral offset, a found flag; zero without a head), which the net learns\n"
+            "  when to trust (the fit is exact on a clear view, fooled by an obstacle on the head)."
+            if channels > 7
+            else "."
+        ),
+        "  The process builds it per frame; `perception pillars` writes it for a data set with the",
+        "  same code.",
+        f"- Four 3x3 convolution + batch-norm + ReLU blocks ({', '.join(map(str, chans))} channels; 2x2",
         "  max-pool after the last three), a 64-unit dense layer, two logits divided by the",
-        "  fitted temperature, softmax.",
+        "  fitted temperature, softmax."
+        + (
+            " Both nets were trained as one (a shared trunk with a head\n  per predicate); each file holds the trunk and its own head."
+            if r.get("shared")
+            else ""
+        ),
         "- Output `probs`: `f32[1, 2]` = `[p_true, p_false]`.",
         "- During training only, an auxiliary regression head predicts the quantity the label",
         "  thresholds (`target_aim`: the head's lateral offset in the tool frame; `target_clear`:",
@@ -71,20 +86,23 @@ def write(record_path: pathlib.Path, out: pathlib.Path) -> None:
         "",
         "All images come from the simulator's dataset mode (`sim dataset`, scenario "
         f"`{s['train']['scenario']}`, its camera and depth noise model: 0.1 mm + 0.01 /m z^2, 1 % dropped",
-        "pixels), labelled from the simulated scene. Half the samples lie within 0.5 mm of the",
-        "aim tolerance and 40 % of the obstacles within 3 mm of the zone's edge (see",
-        "`sim/src/dataset.rs`); offsets reach 10 mm; obstacles are wooden blocks, nuts and loose",
-        "bolts, some settled on the head by physics.",
+        "pixels), labelled from the simulated scene. `boundary` sampling puts half the samples",
+        "within 0.5 mm of the aim tolerance and 40 % of the obstacles within 3 mm of the zone's",
+        "edge; `uniform` draws offsets uniformly in 0-10 mm and gaps uniformly from the axis to",
+        "15 mm outside the zone (see `sim/src/dataset.rs`); obstacles are wooden blocks, nuts and",
+        "loose bolts, some settled on the head by physics.",
         "",
-        "| split | dataset seed | images |",
-        "| --- | --- | --- |",
+        "| split | dataset seeds | sampling | images |",
+        "| --- | --- | --- | --- |",
     ]
-    lines += [f"| {k} | {v['seed']} | {v['n']} |" for k, v in s.items()]
+    lines += [f"| {k} | {v['seed']} | {v.get('sampling', 'boundary')} | {v['n']} |" for k, v in s.items()]
     lines += [
         "",
-        f"Training: AdamW, warm-up and cosine decay from 3e-3, batch {r['batch']}, {r['epochs']} epochs,",
-        f"seed {r['seed']}, {r['framework']} on CPU. The temperature minimises the validation",
-        "negative log-likelihood.",
+        f"Training: AdamW, warm-up and cosine decay from {r.get('lr', 1e-3):g}, batch {r['batch']}, {r['epochs']} epochs,",
+        f"seed {r['seed']}, {r['framework']} on CPU"
+        + (", half of each batch mirrored across the tool's x-z plane" if r.get("flip") else "")
+        + ". The temperature",
+        "minimises the validation negative log-likelihood.",
         "",
         "## Results on the test split",
         "",

@@ -2,9 +2,12 @@
 depth images, calibrates them and exports them as ONNX for tract.
 
 Each predicate is its own small CNN on the wrist depth image re-projected around the tool
-axis: the pillar grid `f32[1, 7, 32, 32]` (see perception/src/pillars.rs), which
-`perception pillars --data DIR` writes for a data set exactly as the process builds it per
-frame. The graph's one output is `[p_true, p_false]`, a softmax of the logits divided by the
+axis: the pillar grid `f32[1, 10, 32, 32]` (see perception/src/pillars.rs: seven planes of
+point features and three of the geometry's head estimate; `--channels 7` takes the first
+seven only), which `perception pillars --data DIR` writes for a data set exactly as the
+process builds it per frame. With `--shared` both predicates' nets are trained as one (a
+shared trunk, a head each, the sum of their losses: half the time); each exported file is
+still a whole net, the trunk and its head. The graph's one output is `[p_true, p_false]`, a softmax of the logits divided by the
 temperature fitted on the validation split (temperature scaling: the planner reads the
 probabilities as likelihoods, so they must be calibrated, not just ranked).
 
@@ -14,7 +17,8 @@ frame; `target_clear`: the nearest obstacle's gap to the clearance zone). It is 
 exported; it makes the trunk learn the geometry instead of shortcuts.
 
 Usage (see train.sh, which makes the data sets and calls this):
-    python train.py --train DIR --val DIR --test DIR --out MODELS_DIR [--epochs N] [--seed S]
+    python train.py --train DIR[,DIR...] --val DIR[,DIR...] --test DIR[,DIR...] --out MODELS_DIR
+        [--epochs N] [--lr LR] [--seed S] [--channels 7|10] [--shared] [--flip]
 """
 
 from __future__ import annotations
@@ -32,19 +36,31 @@ from flax import nnx
 
 import model_card
 
-C, G = 7, 32
+C, G = 7, 32  # C: input channels, set from --channels (7: point features; 10: with the head estimate)
 PREDICATES = ("target_aim", "target_clear")
 ECE_BINS = 15
 
 
-def load_split(path: pathlib.Path):
+def load_split(paths: str):
+    """`load_dir` of each of the comma-separated directories `paths`, concatenated (a split
+    may mix data sets, e.g. boundary and uniform sampling); the meta of each."""
+    parts = [load_dir(pathlib.Path(p)) for p in paths.split(",")]
+    grids = np.concatenate([q[0] for q in parts]) if len(parts) > 1 else parts[0][0]
+    labels = [lab for q in parts for lab in q[1]]
+    keep = np.concatenate([q[3] for q in parts])
+    return grids, labels, [q[2] for q in parts], keep
+
+
+def load_dir(path: pathlib.Path):
     """Pillar grids (N, 7, 32, 32), per-sample label dicts and the samples the nets cannot
     judge (no pack top in view) of a `sim dataset` directory after `perception pillars`."""
     labels = [json.loads(line) for line in (path / "labels.jsonl").read_text().splitlines()]
     meta = json.loads((path / "meta.json").read_text())
-    grids = np.load(path / "pillars.npy")
-    if grids.shape != (len(labels), C, G, G):
-        raise SystemExit(f"{path}/pillars.npy: shape {grids.shape}, expected {(len(labels), C, G, G)}")
+    grids = np.load(path / "pillars.npy", mmap_mode="r")
+    # `perception pillars` writes every channel; a net takes the first C.
+    if grids.ndim != 4 or grids.shape[0] != len(labels) or grids.shape[1] < C or grids.shape[2:] != (G, G):
+        raise SystemExit(f"{path}/pillars.npy: shape {grids.shape}, expected {(len(labels), f'>={C}', G, G)}")
+    grids = np.ascontiguousarray(grids[:, :C])
     skip = set(json.loads((path / "pillars.json").read_text())["no_pack_top"])
     keep = np.array([i not in skip for i in range(len(labels))])
     return grids, labels, meta, keep
@@ -62,27 +78,74 @@ def targets(labels, predicate: str):
     return y, aux
 
 
-class PredicateNet(nnx.Module):
-    """Four 3x3 conv + batch-norm blocks (16-16-32-32 channels, max-pooled after the second,
-    third and fourth) on the 32 x 32 pillar grid, a 64-unit head, two logits."""
+class Head(nnx.Module):
+    """A predicate's head on the trunk's features: a 64-unit dense layer, two logits and the
+    auxiliary regression (training only)."""
 
-    def __init__(self, aux_dim: int, rngs: nnx.Rngs):
-        chans = (C, 16, 16, 32, 32)
-        self.convs = nnx.List([nnx.Conv(chans[i], chans[i + 1], (3, 3), padding="SAME", rngs=rngs) for i in range(4)])
-        self.norms = nnx.List([nnx.BatchNorm(chans[i + 1], rngs=rngs) for i in range(4)])
-        self.hidden = nnx.Linear((G // 8) * (G // 8) * chans[-1], 64, rngs=rngs)
+    def __init__(self, features: int, aux_dim: int, rngs: nnx.Rngs):
+        self.hidden = nnx.Linear(features, 64, rngs=rngs)
         self.logits = nnx.Linear(64, 2, rngs=rngs)
         self.aux = nnx.Linear(64, aux_dim, rngs=rngs)
 
-    def __call__(self, grid):
-        """grid: (N, 7, 32, 32) -> logits (N, 2), auxiliary (N, aux_dim)."""
+    def __call__(self, f):
+        h = jax.nn.relu(self.hidden(f))
+        return self.logits(h), self.aux(h)
+
+
+class PredicateNet(nnx.Module):
+    """Four 3x3 conv + batch-norm blocks (by default 16-16-32-32 channels, max-pooled after
+    the second, third and fourth) on the 32 x 32 pillar grid, then one head per predicate
+    (`Head`). With several heads the trunk is shared in training (`--shared`); each exported
+    ONNX file holds the trunk and its predicate's head only."""
+
+    def __init__(self, heads: dict, rngs: nnx.Rngs, chans=(16, 16, 32, 32)):
+        chans = (C, *chans)
+        self.convs = nnx.List([nnx.Conv(chans[i], chans[i + 1], (3, 3), padding="SAME", rngs=rngs) for i in range(4)])
+        self.norms = nnx.List([nnx.BatchNorm(chans[i + 1], rngs=rngs) for i in range(4)])
+        features = (G // 8) * (G // 8) * chans[-1]
+        self.names = tuple(heads)
+        self.heads = nnx.List([Head(features, heads[n], rngs) for n in self.names])
+
+    def features(self, grid):
         x = grid.transpose(0, 2, 3, 1)
         for i, (conv, norm) in enumerate(zip(self.convs, self.norms)):
             x = jax.nn.relu(norm(conv(x)))
             if i > 0:
                 x = nnx.max_pool(x, window_shape=(2, 2), strides=(2, 2))
-        h = jax.nn.relu(self.hidden(x.reshape(x.shape[0], -1)))
-        return self.logits(h), self.aux(h)
+        return x.reshape(x.shape[0], -1)
+
+    def __call__(self, grid, predicate=None):
+        """grid: (N, 7, 32, 32) -> logits (N, 2), auxiliary (N, aux_dim) of `predicate`
+        (default: the first head)."""
+        f = self.features(grid)
+        return self.heads[self.names.index(predicate) if predicate else 0](f)
+
+    def all_heads(self, grid):
+        f = self.features(grid)
+        return [h(f) for h in self.heads]
+
+
+def mirror(x: np.ndarray, aux: dict, rng: np.random.Generator):
+    """Mirrors a random half of the batch across the tool's x-z plane (the camera sits on the
+    tool's x axis, so the scene mirrored in y is as likely as the scene): rows reversed, the
+    mean y offset negated, the cell-position channels kept (the head-distance map is
+    mirrored like the points, the head offset and flag are constant); the labels stay, the aim
+    auxiliary's y is negated."""
+    m = rng.random(len(x)) < 0.5
+    if not m.any():
+        return x, aux
+    x = x.copy()
+    f = x[m][:, :, ::-1, :].copy()
+    f[:, 4] *= -1.0
+    f[:, 5:7] = x[m][:, 5:7]
+    x[m] = f
+    out = {}
+    for k, a in aux.items():
+        a = a.copy()
+        if k == "target_aim":
+            a[m, 1] *= -1.0
+        out[k] = a
+    return x, out
 
 
 def batches(n: int, size: int, rng: np.random.Generator):
@@ -91,8 +154,8 @@ def batches(n: int, size: int, rng: np.random.Generator):
         yield order[i : i + size]
 
 
-def predict_logits(model: PredicateNet, images: np.ndarray, size: int = 500) -> np.ndarray:
-    fn = nnx.jit(lambda m, x: m(x)[0])
+def predict_logits(model: PredicateNet, images: np.ndarray, predicate=None, size: int = 500) -> np.ndarray:
+    fn = nnx.jit(lambda m, x: m(x, predicate)[0])
     out = [np.asarray(fn(model, jnp.asarray(images[i : i + size]))) for i in range(0, len(images), size)]
     return np.concatenate(out)
 
@@ -156,22 +219,29 @@ def metrics(p_true: np.ndarray, truth: np.ndarray, near: np.ndarray) -> dict:
     }
 
 
-def train_one(predicate, train, val, epochs, seed, batch):
+def train_one(predicates, train, val, epochs, seed, batch, lr=1e-3, flip=False, chans=(16, 16, 32, 32)):
+    """One net with a head per predicate in `predicates` (one: a net of its own; several: a
+    shared trunk), trained on the sum of the heads' losses."""
     (xtr, ltr, _, ktr), (xva, lva, _, _) = train, val
-    ytr, atr = targets(ltr, predicate)
-    yva, _ = targets(lva, predicate)
-    xtr, ytr, atr = xtr[ktr], ytr[ktr], atr[ktr]
-    model = PredicateNet(atr.shape[1], nnx.Rngs(seed))
+    ys, auxs = {}, {}
+    for p in predicates:
+        ys[p], auxs[p] = targets(ltr, p)
+        ys[p], auxs[p] = ys[p][ktr], auxs[p][ktr]
+    yva = {p: targets(lva, p)[0] for p in predicates}
+    xtr = np.asarray(xtr[ktr])
+    model = PredicateNet({p: auxs[p].shape[1] for p in predicates}, nnx.Rngs(seed), chans)
     steps = epochs * (len(xtr) // batch)
-    schedule = optax.warmup_cosine_decay_schedule(0.0, 1e-3, min(500, steps // 10), steps, 3e-5)
+    schedule = optax.warmup_cosine_decay_schedule(0.0, lr, min(500, steps // 10), steps, 3e-5)
     opt = nnx.Optimizer(model, optax.adamw(schedule, weight_decay=1e-4), wrt=nnx.Param)
 
     @nnx.jit
     def step(model, opt, x, y, aux):
         def loss_fn(m):
-            logits, a = m(x)
-            ce = optax.softmax_cross_entropy_with_integer_labels(logits, y).mean()
-            return ce + 0.5 * jnp.mean((a - aux) ** 2)
+            total = 0.0
+            for (logits, a), yy, aa in zip(m.all_heads(x), y, aux):
+                ce = optax.softmax_cross_entropy_with_integer_labels(logits, yy).mean()
+                total = total + ce + 0.5 * jnp.mean((a - aa) ** 2)
+            return total
 
         loss, grads = nnx.value_and_grad(loss_fn)(model)
         opt.update(model, grads)
@@ -182,22 +252,26 @@ def train_one(predicate, train, val, epochs, seed, batch):
         t0, losses = time.time(), []
         model.train()
         for idx in batches(len(xtr), batch, rng):
-            losses.append(float(step(model, opt, jnp.asarray(xtr[idx]), ytr[idx], atr[idx])))
+            x, aux = xtr[idx], {p: auxs[p][idx] for p in predicates}
+            if flip:
+                x, aux = mirror(x, aux, rng)
+            losses.append(float(step(model, opt, jnp.asarray(x), [ys[p][idx] for p in predicates],
+                                     [aux[p] for p in predicates])))
         model.eval()
-        acc = float((predict_logits(model, xva).argmax(1) == yva).mean())
-        print(f"{predicate} epoch {epoch + 1}/{epochs}: loss {np.mean(losses):.4f}, "
-              f"val accuracy {acc:.4f} ({time.time() - t0:.0f} s)", flush=True)
+        accs = ", ".join(f"{p} {float((predict_logits(model, xva, p).argmax(1) == yva[p]).mean()):.4f}" for p in predicates)
+        print(f"{'+'.join(predicates)} epoch {epoch + 1}/{epochs}: loss {np.mean(losses):.4f}, "
+              f"val accuracy {accs} ({time.time() - t0:.0f} s)", flush=True)
     return model
 
 
-def export(model: PredicateNet, temperature: float, path: pathlib.Path, opset: int):
+def export(model: PredicateNet, predicate: str, temperature: float, path: pathlib.Path, opset: int):
     """The calibrated net as ONNX: input `pillars` (1, 7, 32, 32) f32, output `probs` (1, 2)."""
     from jax2onnx import to_onnx
 
     inv_t = jnp.float32(1.0 / temperature)
 
     def calibrated(grid):
-        return jax.nn.softmax(model(grid)[0] * inv_t, axis=-1)
+        return jax.nn.softmax(model(grid, predicate)[0] * inv_t, axis=-1)
 
     to_onnx(calibrated, [jax.ShapeDtypeStruct((1, C, G, G), jnp.float32)], opset=opset,
             model_name=path.stem, input_names=["pillars"], output_names=["probs"],
@@ -221,16 +295,27 @@ def onnx_probs(path: pathlib.Path, images: np.ndarray) -> np.ndarray:
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--train", type=pathlib.Path, required=True)
-    ap.add_argument("--val", type=pathlib.Path, required=True)
-    ap.add_argument("--test", type=pathlib.Path, required=True)
+    ap.add_argument("--train", required=True, help="data set directory, or several, comma-separated")
+    ap.add_argument("--val", required=True, help="as --train")
+    ap.add_argument("--test", required=True, help="as --train")
     ap.add_argument("--out", type=pathlib.Path, required=True)
     ap.add_argument("--epochs", type=int, default=15)
     ap.add_argument("--batch", type=int, default=64)
+    ap.add_argument("--lr", type=float, default=1e-3, help="peak learning rate")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--opset", type=int, default=17)
+    ap.add_argument("--channels", type=int, default=10, choices=(7, 10),
+                    help="input planes of the pillar grid: 7 (points only) or 10 (with the geometry's head estimate)")
+    ap.add_argument("--chans", default="16,16,32,32", help="channels of the four conv blocks")
+    ap.add_argument("--flip", action="store_true", help="mirror augmentation across the tool's x-z plane")
+    ap.add_argument("--shared", action="store_true",
+                    help="train one trunk with both predicates' heads (half the time); each ONNX file "
+                    "still holds a whole net of its own")
     ap.add_argument("--only", choices=PREDICATES, help="train one predicate only")
     args = ap.parse_args()
+    chans = tuple(int(c) for c in args.chans.split(","))
+    global C
+    C = args.channels
 
     splits = {name: load_split(getattr(args, name)) for name in ("train", "val", "test")}
     args.out.mkdir(parents=True, exist_ok=True)
@@ -238,32 +323,44 @@ def main():
     # A run of one predicate (--only) keeps the other's record.
     old = json.loads(record.read_text()) if record.exists() else {}
     card = {"framework": f"jax {jax.__version__}, flax, optax, jax2onnx", "opset": args.opset,
-            "seed": args.seed, "epochs": args.epochs, "batch": args.batch, "splits": {},
+            "seed": args.seed, "epochs": args.epochs, "batch": args.batch, "lr": args.lr,
+            "channels": C, "chans": list(chans), "flip": args.flip, "shared": args.shared, "splits": {},
             "predicates": old.get("predicates", {})}
-    for name, (x, _, meta, _) in splits.items():
-        card["splits"][name] = {"seed": meta["seed"], "n": int(len(x)), "scenario": pathlib.Path(meta["scenario"]).name}
-
-    for predicate in (args.only,) if args.only else PREDICATES:
-        t0 = time.time()
-        model = train_one(predicate, splits["train"], splits["val"], args.epochs, args.seed, args.batch)
-        train_s = time.time() - t0
-        yva, _ = targets(splits["val"][1], predicate)
-        temperature = fit_temperature(predict_logits(model, splits["val"][0]), yva)
-        path = args.out / f"{predicate}.onnx"
-        export(model, temperature, path, args.opset)
-        xte, lte, _, _ = splits["test"]
-        yte, _ = targets(lte, predicate)
-        p = onnx_probs(path, xte)
-        jax_p = softmax(predict_logits(model, xte) / temperature)
-        card["predicates"][predicate] = {
-            "temperature": temperature,
-            "parameters": int(sum(v.size for v in jax.tree.leaves(nnx.state(model, nnx.Param)))),
-            "train_s": round(train_s),
-            "onnx_bytes": path.stat().st_size,
-            "onnxruntime_vs_jax_max_abs": float(np.abs(p - jax_p).max()),
-            "test": metrics(p[:, 0], yte == 0, near_boundary(lte, predicate)),
+    for name, (x, _, metas, _) in splits.items():
+        card["splits"][name] = {
+            "seed": "+".join(str(m["seed"]) for m in metas),
+            "sampling": "+".join(m.get("sampling", "boundary") for m in metas),
+            "n": int(len(x)),
+            "scenario": pathlib.Path(metas[0]["scenario"]).name,
         }
-        print(json.dumps({predicate: card["predicates"][predicate]}, indent=1), flush=True)
+
+    predicates = (args.only,) if args.only else PREDICATES
+    groups = [predicates] if args.shared else [(p,) for p in predicates]
+    for group in groups:
+        t0 = time.time()
+        model = train_one(group, splits["train"], splits["val"], args.epochs, args.seed, args.batch,
+                          args.lr, args.flip, chans)
+        train_s = time.time() - t0
+        trunk = sum(v.size for m in (model.convs, model.norms) for v in jax.tree.leaves(nnx.state(m, nnx.Param)))
+        for k, predicate in enumerate(group):
+            yva, _ = targets(splits["val"][1], predicate)
+            temperature = fit_temperature(predict_logits(model, splits["val"][0], predicate), yva)
+            path = args.out / f"{predicate}.onnx"
+            export(model, predicate, temperature, path, args.opset)
+            xte, lte, _, _ = splits["test"]
+            yte, _ = targets(lte, predicate)
+            p = onnx_probs(path, xte)
+            jax_p = softmax(predict_logits(model, xte, predicate) / temperature)
+            head = sum(v.size for v in jax.tree.leaves(nnx.state(model.heads[k], nnx.Param)))
+            card["predicates"][predicate] = {
+                "temperature": temperature,
+                "parameters": int(trunk + head),
+                "train_s": round(train_s),
+                "onnx_bytes": path.stat().st_size,
+                "onnxruntime_vs_jax_max_abs": float(np.abs(p - jax_p).max()),
+                "test": metrics(p[:, 0], yte == 0, near_boundary(lte, predicate)),
+            }
+            print(json.dumps({predicate: card["predicates"][predicate]}, indent=1), flush=True)
     record.write_text(json.dumps(card, indent=1) + "\n")
     model_card.write(record, args.out / "MODEL_CARD.md")
 

@@ -334,6 +334,11 @@ impl WristGeometry {
         &self.config
     }
 
+    /// The bolt head the last [`WristGeometry::estimate`] found, if any.
+    pub fn last_head(&self) -> Option<&HeadEstimate> {
+        self.result.head.as_ref()
+    }
+
     /// The scene points of the last [`WristGeometry::estimate`] that found the pack top:
     /// each pixel's point in the tool frame (m) and its height above the pack top (m).
     /// Empty when the last estimate found no pack top (or failed).
