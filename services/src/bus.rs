@@ -14,6 +14,7 @@ use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
+use iceoryx2::service::builder::event::{EventOpenError, EventOpenOrCreateError};
 use iceoryx2::service::builder::publish_subscribe::{
     PublishSubscribeOpenError, PublishSubscribeOpenOrCreateError,
 };
@@ -166,6 +167,28 @@ fn service_name(service: &str) -> Result<ServiceName, OpenError> {
     })
 }
 
+/// How long opening a service waits for another process that is still creating it. iceoryx2
+/// gives up after its own creation timeout; on a loaded machine the creator can be preempted
+/// for longer, and the processes of a set open the same services at the same moment.
+const CREATION_WAIT: Duration = Duration::from_secs(5);
+
+/// Calls `open` again while it fails because another process is still creating the service
+/// (`in_creation`), for at most [`CREATION_WAIT`].
+fn while_in_creation<R, E>(
+    mut open: impl FnMut() -> Result<R, E>,
+    in_creation: impl Fn(&E) -> bool,
+) -> Result<R, E> {
+    let start = Instant::now();
+    loop {
+        match open() {
+            Err(e) if in_creation(&e) && start.elapsed() < CREATION_WAIT => {
+                std::thread::sleep(Duration::from_millis(10));
+            }
+            result => return result,
+        }
+    }
+}
+
 /// Opens (or creates) the pub/sub half of `topic`, turning a type clash into
 /// [`OpenError::TypeMismatch`] with both types spelled out.
 fn open_pubsub<T: Message>(
@@ -174,14 +197,25 @@ fn open_pubsub<T: Message>(
     topic: &Topic<T>,
 ) -> Result<ps_factory::PortFactory<ipc::Service, T, ()>, OpenError> {
     let name = service_name(service)?;
-    let result = node
-        .service_builder(&name)
-        .publish_subscribe::<T>()
-        .subscriber_max_buffer_size(topic.buffer)
-        .history_size(topic.history)
-        .max_publishers(topic.max_publishers)
-        .max_subscribers(topic.max_subscribers)
-        .open_or_create();
+    let result = while_in_creation(
+        || {
+            node.service_builder(&name)
+                .publish_subscribe::<T>()
+                .subscriber_max_buffer_size(topic.buffer)
+                .history_size(topic.history)
+                .max_publishers(topic.max_publishers)
+                .max_subscribers(topic.max_subscribers)
+                .open_or_create()
+        },
+        |e| {
+            matches!(
+                e,
+                PublishSubscribeOpenOrCreateError::PublishSubscribeOpenError(
+                    PublishSubscribeOpenError::HangsInCreation
+                ) | PublishSubscribeOpenOrCreateError::SystemInFlux
+            )
+        },
+    );
     match result {
         Ok(factory) => Ok(factory),
         Err(PublishSubscribeOpenOrCreateError::PublishSubscribeOpenError(
@@ -227,13 +261,20 @@ fn open_event(
     service: &str,
 ) -> Result<event_factory::PortFactory<ipc::Service>, OpenError> {
     let name = service_name(service)?;
-    node.service_builder(&name)
-        .event()
-        .open_or_create()
-        .map_err(|e| OpenError::Service {
-            service: service.to_owned(),
-            reason: format!("{e:?}"),
-        })
+    while_in_creation(
+        || node.service_builder(&name).event().open_or_create(),
+        |e| {
+            matches!(
+                e,
+                EventOpenOrCreateError::EventOpenError(EventOpenError::HangsInCreation)
+                    | EventOpenOrCreateError::SystemInFlux
+            )
+        },
+    )
+    .map_err(|e| OpenError::Service {
+        service: service.to_owned(),
+        reason: format!("{e:?}"),
+    })
 }
 
 fn port_error(service: &str, port: &'static str, e: impl fmt::Debug) -> OpenError {
@@ -466,5 +507,37 @@ impl<T: Message> Receiver<T> {
     /// Publishers currently connected to the topic.
     pub fn publisher_count(&self) -> usize {
         self.pubsub.dynamic_config().number_of_publishers()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn opening_waits_while_another_process_creates_the_service_and_no_longer() {
+        let mut calls = 0;
+        let r: Result<u32, &str> = while_in_creation(
+            || {
+                calls += 1;
+                if calls < 3 {
+                    Err("in creation")
+                } else {
+                    Ok(calls)
+                }
+            },
+            |e| *e == "in creation",
+        );
+        assert_eq!(r, Ok(3));
+        // Any other failure is returned at once.
+        let mut calls = 0;
+        let r: Result<u32, &str> = while_in_creation(
+            || {
+                calls += 1;
+                Err("incompatible")
+            },
+            |e| *e == "in creation",
+        );
+        assert_eq!((r, calls), (Err("incompatible"), 1));
     }
 }
