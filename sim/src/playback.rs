@@ -52,7 +52,7 @@ impl<'a> Playback<'a> {
             .message(RecordedTopic::Truth, self.truths.checked_sub(1)?)
     }
 
-    fn next<T: bytemuck::Pod + Header>(
+    fn next<T: bytemuck::Pod + shared_types::Message>(
         &self,
         topic: RecordedTopic,
         i: usize,
@@ -66,28 +66,17 @@ impl<'a> Playback<'a> {
                 self.rec.count(topic)
             )
         })?;
-        if msg.tick() != self.tick {
+        if msg.header().tick != self.tick {
             return Err(format!(
                 "{}: the recording's {} message {i} is of tick {}, the replay is at tick {}",
                 self.rec.path.display(),
                 topic.name(),
-                msg.tick(),
+                msg.header().tick,
                 self.tick
             )
             .into());
         }
         Ok(msg)
-    }
-}
-
-/// The tick of a recorded message.
-trait Header {
-    fn tick(&self) -> u64;
-}
-
-impl<T: shared_types::Message> Header for T {
-    fn tick(&self) -> u64 {
-        self.header().tick
     }
 }
 
