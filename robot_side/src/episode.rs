@@ -5,6 +5,11 @@ use std::time::Duration;
 /// The peers a robot side can wait for before tick 0.
 pub const KNOWN_PEERS: [&str; 3] = ["rt_controller", "perception", "planner"];
 
+/// The peer of [`KNOWN_PEERS`] called `name`, if it is one.
+pub fn known_peer(name: &str) -> Option<&'static str> {
+    KNOWN_PEERS.iter().find(|k| **k == name).copied()
+}
+
 /// What one episode is: its length, its camera rate, whom to wait for.
 #[derive(Debug, Clone)]
 pub struct EpisodeConfig {
@@ -52,8 +57,8 @@ impl EpisodeArgs {
     ) -> Result<EpisodeConfig, String> {
         let mut peers = Vec::new();
         for name in &self.peers {
-            match KNOWN_PEERS.iter().find(|k| **k == name.as_str()) {
-                Some(k) => peers.push(*k),
+            match known_peer(name) {
+                Some(k) => peers.push(k),
                 None => {
                     return Err(format!(
                         "unknown peer '{name}' in --peers (known: {})",

@@ -290,11 +290,8 @@ fn run_replay(cli: &RunArgs, path: &std::path::Path) -> ExitCode {
     let e = &rec.header.episode;
     let mut peers = Vec::new();
     for name in &e.peers {
-        match robot_side::episode::KNOWN_PEERS
-            .iter()
-            .find(|k| **k == name.as_str())
-        {
-            Some(k) => peers.push(*k),
+        match robot_side::episode::known_peer(name) {
+            Some(k) => peers.push(k),
             None => {
                 eprintln!(
                     "sim: {}: unknown peer '{name}' in the recording",
