@@ -90,14 +90,15 @@ impl ObstacleSpec {
         match self.kind {
             ObstacleKind::WoodenBlock => 0.5 * self.size_m[0].hypot(self.size_m[1]),
             ObstacleKind::Nut => NUT_AF / 3f64.sqrt(),
-            ObstacleKind::Bolt => 0.5 * LOOSE_BOLT_SPAN,
+            // The head's outer corners are the farthest points from the middle of the span.
+            ObstacleKind::Bolt => (0.5 * LOOSE_BOLT_SPAN).hypot(NUT_AF / 3f64.sqrt()),
         }
     }
 
     /// Distance in the horizontal plane from `point` (x, y) to its footprint centred at
     /// `centre` (x, y) and turned by `yaw`, m; zero inside. The footprint is the block's
-    /// rectangle, the circle round a nut's corners, a loose bolt's stadium (its length, as
-    /// wide as its head's corners).
+    /// rectangle, the circle round a nut's corners, and for a loose bolt its outline seen from
+    /// above: the head (as wide as its corners, since it lies on a flat) and the thinner shank.
     pub fn footprint_distance(&self, centre: [f64; 2], yaw: f64, point: [f64; 2]) -> f64 {
         // The point in the obstacle's frame.
         let (dx, dy) = (point[0] - centre[0], point[1] - centre[1]);
@@ -111,8 +112,28 @@ impl ObstacleSpec {
             }
             ObstacleKind::Nut => (x.hypot(y) - NUT_AF / 3f64.sqrt()).max(0.0),
             ObstacleKind::Bolt => {
-                let ox = (x.abs() - 0.5 * LOOSE_BOLT_SPAN).max(0.0);
-                (ox.hypot(y) - NUT_AF / 3f64.sqrt()).max(0.0)
+                // Seen from above: the head at -x and the shank, each a rectangle, a little
+                // longer than the parts for the rest tilt (their ends lean out).
+                let (st, ct) = loose_bolt_tilt().sin_cos();
+                let rect = |centre_x: f64, length: f64, height: f64, half_width: f64| {
+                    let half_x = 0.5 * (length * ct + height * st);
+                    let ox = ((x - centre_x * ct).abs() - half_x).max(0.0);
+                    let oy = (y.abs() - half_width).max(0.0);
+                    ox.hypot(oy)
+                };
+                let head = rect(
+                    -0.5 * LOOSE_BOLT_LENGTH,
+                    LOOSE_BOLT_HEAD,
+                    NUT_AF,
+                    NUT_AF / 3f64.sqrt(),
+                );
+                let shank = rect(
+                    0.5 * LOOSE_BOLT_HEAD,
+                    LOOSE_BOLT_LENGTH,
+                    2.0 * LOOSE_BOLT_RADIUS,
+                    LOOSE_BOLT_RADIUS,
+                );
+                head.min(shank)
             }
         }
     }
@@ -260,11 +281,50 @@ mod tests {
         let quarter = std::f64::consts::FRAC_PI_2;
         assert!(block.footprint_reaches([0.0, 0.0], quarter, [0.0, 0.026], r));
         let bolt = spec(ObstacleKind::Bolt);
-        assert!(bolt.footprint_reaches([0.0, 0.0], 0.0, [0.03, 0.0], r));
+        assert!(bolt.footprint_reaches([0.0, 0.0], 0.0, [0.024, 0.0], r));
+        assert!(!bolt.footprint_reaches([0.0, 0.0], 0.0, [0.026, 0.0], r));
         assert!(!bolt.footprint_reaches([0.0, 0.0], 0.0, [0.0, 0.016], r));
         let nut = spec(ObstacleKind::Nut);
         assert!(nut.footprint_reaches([0.0, 0.0], 1.0, [0.0, 0.0145], r));
         assert!(!nut.footprint_reaches([0.0, 0.0], 1.0, [0.0, 0.0155], r));
+    }
+
+    #[test]
+    fn a_loose_bolts_footprint_is_its_outline_from_above() {
+        let s = spec(ObstacleKind::Bolt);
+        let mut world = PhysicsWorld::new();
+        let body = build(
+            &s,
+            0,
+            DVec3::new(0.0, 0.0, s.half_height()),
+            DQuat::IDENTITY,
+            &mut world,
+        );
+        // Each collider's box seen from above: its corners lie on the footprint's edge (the
+        // 1 mm beyond them is 1 mm away.
+        for (_, c) in world.colliders.iter() {
+            let pose = world.bodies[body].position()
+                * c.position_wrt_parent().copied().unwrap_or_default();
+            let aabb = c.shape().compute_aabb(&pose);
+            let (lo, hi) = (aabb.mins, aabb.maxs);
+            let mid_y = 0.5 * f64::from(lo.y + hi.y);
+            let mid_x = 0.5 * f64::from(lo.x + hi.x);
+            for (x, y) in [
+                (f64::from(lo.x), mid_y),
+                (f64::from(hi.x), mid_y),
+                (mid_x, f64::from(lo.y)),
+                (mid_x, f64::from(hi.y)),
+            ] {
+                let d = s.footprint_distance([0.0, 0.0], 0.0, [x, y]);
+                assert!(d < 1e-5, "({x}, {y}) is {d} m off the footprint");
+            }
+            let beyond = s.footprint_distance([0.0, 0.0], 0.0, [mid_x, f64::from(hi.y) + 1e-3]);
+            assert!((beyond - 1e-3).abs() < 1e-5, "{beyond}");
+        }
+        // The shank is thinner than the head, and the bolt about 36 mm long, no longer.
+        assert!((s.footprint_distance([0.0; 2], 0.0, [0.0, 0.005]) - 0.001).abs() < 1e-9);
+        assert!(s.footprint_distance([0.0; 2], 0.0, [0.0189, 0.0]) > 0.0009);
+        assert!(s.footprint_distance([0.0; 2], 0.0, [-0.015, 0.007]) == 0.0);
     }
 
     #[test]
