@@ -228,7 +228,7 @@ pub fn evaluate(
     Ok(EvalReport {
         data: data.dir.display().to_string(),
         seed: data.meta.seed,
-        models: nets.dir().display().to_string(),
+        models: nets.source().to_string(),
         neural: (0..2).map(|k| score(PREDICATES[k], &neural[k])).collect(),
         geometric: (0..2)
             .map(|k| score(PREDICATES[k], &geometric[k]))

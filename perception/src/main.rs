@@ -7,7 +7,7 @@ use std::time::Duration;
 use clap::{Parser, Subcommand};
 use perception::dataset::Dataset;
 use perception::geometry::WristGeometry;
-use perception::neural::NeuralPredicates;
+use perception::neural::{ModelError, NeuralPredicates};
 use services::ProcessArgs;
 
 /// Answers every wrist depth frame with a belief about the same tick.
@@ -28,9 +28,10 @@ struct Cli {
 /// What every command loads: the models and where the camera sits.
 #[derive(Debug, clap::Args)]
 struct Setup {
-    /// Directory with `target_aim.onnx` and `target_clear.onnx`.
-    #[arg(long, global = true, default_value = concat!(env!("CARGO_MANIFEST_DIR"), "/models"))]
-    models: PathBuf,
+    /// Directory with `target_aim.onnx` and `target_clear.onnx` (default: the models the
+    /// binary was built with, `perception/models/`).
+    #[arg(long, global = true)]
+    models: Option<PathBuf>,
     /// The arm's URDF: where the wrist camera sits on the tool (the robot side must
     /// simulate or be this arm).
     #[arg(long, global = true, default_value = concat!(env!("CARGO_MANIFEST_DIR"), "/../sim/assets/xmate7.urdf"))]
@@ -84,8 +85,11 @@ impl Setup {
             .map_err(|e| e.to_string())
     }
 
-    fn nets(&self) -> Result<NeuralPredicates, String> {
-        NeuralPredicates::load(&self.models).map_err(|e| e.to_string())
+    fn nets(&self) -> Result<NeuralPredicates, ModelError> {
+        match &self.models {
+            Some(dir) => NeuralPredicates::load(dir),
+            None => NeuralPredicates::built_in(),
+        }
     }
 }
 
@@ -148,9 +152,12 @@ fn main() -> ExitCode {
     match &cli.command {
         Some(Command::Eval { data, json }) => {
             return offline(data, |d| {
-                let report =
-                    perception::eval::evaluate(d, &mut setup.nets()?, &mut setup.geometry()?)
-                        .map_err(|e| e.to_string())?;
+                let report = perception::eval::evaluate(
+                    d,
+                    &mut setup.nets().map_err(|e| e.to_string())?,
+                    &mut setup.geometry()?,
+                )
+                .map_err(|e| e.to_string())?;
                 if *json {
                     to_json(&report)
                 } else {
@@ -160,9 +167,13 @@ fn main() -> ExitCode {
         }
         Some(Command::Bench { data, frames, json }) => {
             return offline(data, |d| {
-                let report =
-                    perception::bench::run(d, &mut setup.nets()?, &mut setup.geometry()?, *frames)
-                        .map_err(|e| e.to_string())?;
+                let report = perception::bench::run(
+                    d,
+                    &mut setup.nets().map_err(|e| e.to_string())?,
+                    &mut setup.geometry()?,
+                    *frames,
+                )
+                .map_err(|e| e.to_string())?;
                 if *json {
                     to_json(&report)
                 } else {
@@ -182,8 +193,8 @@ fn main() -> ExitCode {
             &cli.setup.camera_link,
             &cli.setup.tool_link,
         )?;
-        let mut nets = NeuralPredicates::load(&cli.setup.models)?;
-        tracing::info!("neural predicates from {}", nets.dir().display());
+        let mut nets = cli.setup.nets()?;
+        tracing::info!("neural predicates from {}", nets.source());
         perception::frame_loop::run(
             ctx,
             &mut geometry,

@@ -2,7 +2,8 @@
 //! image, re-projected around the tool axis ([`crate::pillars`]), run with tract.
 //!
 //! Each model is an ONNX file (`target_aim.onnx`, `target_clear.onnx` in a models directory;
-//! `perception/models/` ships trained ones, `perception/training/` makes them) that takes
+//! `perception/models/` ships trained ones, compiled into the binary as the default, and
+//! `perception/training/` makes them) that takes
 //! the pillar grid `f32[1, 7, 32, 32]` (the point features) or `f32[1, 10, 32, 32]` (with the
 //! geometry's head estimate, see [`crate::pillars`]) and gives `f32[1, 2]`, the calibrated softmax
 //! `[p_true, p_false]`. Loading reads, checks, optimises and plans each model once; a frame
@@ -106,23 +107,32 @@ impl PredicateNet {
         if !path.is_file() {
             return Err(ModelError::Missing { path });
         }
-        let load_err = |e: TractError| ModelError::Load {
+        let bytes = std::fs::read(&path).map_err(|e| ModelError::Load {
             path: path.clone(),
+            reason: e.to_string(),
+        })?;
+        Self::from_bytes(&path, &bytes, name)
+    }
+
+    /// `path` names the model in errors.
+    fn from_bytes(path: &Path, mut bytes: &[u8], name: &'static str) -> Result<Self, ModelError> {
+        let load_err = |e: TractError| ModelError::Load {
+            path: path.to_path_buf(),
             reason: format!("{e:#}"),
         };
         // Shapes of intermediate values are inferred, not read: exporters get them wrong
         // (jax2onnx writes NHWC shapes for NCHW tensors).
         let model = tract_onnx::onnx()
             .with_ignore_value_info(true)
-            .model_for_path(&path)
+            .model_for_read(&mut bytes)
             .map_err(load_err)?;
-        let channels = check_input(&path, &model)?;
+        let channels = check_input(path, &model)?;
         let shape = [1, channels, INPUT_SHAPE[2], INPUT_SHAPE[3]];
         let typed = model
             .with_input_fact(0, f32::fact(shape).into())
             .and_then(|m| m.into_typed())
             .map_err(load_err)?;
-        check_output(&path, &typed)?;
+        check_output(path, &typed)?;
         let plan: Arc<TypedRunnableModel> = typed
             .into_optimized()
             .and_then(|m| m.into_runnable())
@@ -228,21 +238,32 @@ fn check_output(path: &Path, model: &TypedModel) -> Result<(), ModelError> {
     }
 }
 
-/// Both nets, loaded from one models directory, and their input buffer.
+/// Both nets, loaded from one models directory or built in, and their input buffer.
 pub struct NeuralPredicates {
     aim: PredicateNet,
     clear: PredicateNet,
     grid: PillarGrid,
-    dir: PathBuf,
+    source: String,
 }
 
 impl std::fmt::Debug for NeuralPredicates {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("NeuralPredicates")
-            .field("dir", &self.dir)
+            .field("source", &self.source)
             .finish_non_exhaustive()
     }
 }
+
+/// The trained models of `perception/models/`, compiled into the binary: a process runs on
+/// what it was built with wherever its binary is copied, and a model trained while a run is
+/// under way changes nothing in it.
+const BUILT_IN: [&[u8]; 2] = [
+    include_bytes!("../models/target_aim.onnx"),
+    include_bytes!("../models/target_clear.onnx"),
+];
+
+/// What [`NeuralPredicates::source`] says of the built-in models.
+pub const BUILT_IN_SOURCE: &str = "built-in (perception/models)";
 
 /// Both predicates' `p_true` for one frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -260,13 +281,27 @@ impl NeuralPredicates {
             aim: PredicateNet::load(dir, PREDICATES[0])?,
             clear: PredicateNet::load(dir, PREDICATES[1])?,
             grid: PillarGrid::new(),
-            dir: dir.to_path_buf(),
+            source: dir.display().to_string(),
         })
     }
 
-    /// The directory the models came from.
-    pub fn dir(&self) -> &Path {
-        &self.dir
+    /// Checks and plans the models the binary was built with (`perception/models/`).
+    pub fn built_in() -> Result<Self, ModelError> {
+        let net = |k: usize| {
+            let path = PathBuf::from(format!("{BUILT_IN_SOURCE}/{}.onnx", PREDICATES[k]));
+            PredicateNet::from_bytes(&path, BUILT_IN[k], PREDICATES[k])
+        };
+        Ok(Self {
+            aim: net(0)?,
+            clear: net(1)?,
+            grid: PillarGrid::new(),
+            source: BUILT_IN_SOURCE.into(),
+        })
+    }
+
+    /// Where the models came from: their directory, or [`BUILT_IN_SOURCE`].
+    pub fn source(&self) -> &str {
+        &self.source
     }
 
     /// Both nets on the frame of `tick` that `geometry` last estimated.

@@ -136,6 +136,19 @@ fn rendered_frame() -> Box<DepthFrame> {
 }
 
 #[test]
+fn the_built_in_nets_are_the_committed_files() {
+    let mut files = NeuralPredicates::load(&models()).unwrap();
+    let mut built_in = NeuralPredicates::built_in().unwrap();
+    assert_eq!(built_in.source(), perception::neural::BUILT_IN_SOURCE);
+    let mut geometry = geometry();
+    geometry.estimate(&rendered_frame()).unwrap();
+    assert_eq!(
+        files.infer(1, &geometry).unwrap(),
+        built_in.infer(1, &geometry).unwrap()
+    );
+}
+
+#[test]
 fn damaged_frames_give_low_confidence_or_an_error_never_a_confident_answer() {
     let mut nets = NeuralPredicates::load(&models()).unwrap();
     let mut geometry = geometry();
