@@ -25,6 +25,8 @@ pub struct FigureConfig {
     pub jobs: usize,
     /// Where everything goes; each configuration's own output in a directory of it.
     pub out: PathBuf,
+    /// Go on with the trials a stopped run left in each configuration's directory.
+    pub resume: bool,
 }
 
 /// What sigma is in each half of the figure: the paper's runs with obstacles place the
@@ -69,6 +71,7 @@ pub fn run(base: &LaunchFile, cfg: &FigureConfig, stop: &ShutdownFlag) -> Result
                     seed: cfg.seed,
                     jobs: cfg.jobs,
                     out: cfg.out.join(dir),
+                    resume: cfg.resume,
                 },
                 stop,
             )?;

@@ -9,3 +9,4 @@ pub mod replay;
 pub mod summary;
 pub mod supervisor;
 pub mod trials;
+pub mod trials_journal;

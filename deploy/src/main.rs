@@ -144,6 +144,10 @@ struct TrialsArgs {
     /// Launch file; without it the built-in deploy/launch/sim.toml is used.
     #[arg(long)]
     launch: Option<PathBuf>,
+    /// Go on with the trials a stopped run of the same experiment left in --out (the
+    /// trials still missing run, the finished ones are kept).
+    #[arg(long)]
+    resume: bool,
 }
 
 #[derive(Debug, clap::Args)]
@@ -166,6 +170,9 @@ struct Figure6Args {
     /// Launch file; without it the built-in deploy/launch/sim.toml is used.
     #[arg(long)]
     launch: Option<PathBuf>,
+    /// Go on with the trials a stopped run left in --out (each configuration's directory).
+    #[arg(long)]
+    resume: bool,
 }
 
 #[derive(Debug, Subcommand)]
@@ -391,6 +398,7 @@ fn trials(args: &TrialsArgs) -> Result<ExitCode> {
         seed: args.seed,
         jobs: points_and_jobs(&args.sigma_mm, args.jobs)?,
         out: args.out.clone(),
+        resume: args.resume,
     };
     let stop = ShutdownFlag::install().context("installing signal handlers")?;
     let outcome = deploy::trials::run(&load_launch(&args.launch)?, &cfg, &stop)?;
@@ -409,6 +417,7 @@ fn figure6(args: &Figure6Args) -> Result<ExitCode> {
         seed: args.seed,
         jobs: points_and_jobs(&args.sigma_mm, args.jobs)?,
         out: args.out.clone(),
+        resume: args.resume,
     };
     let stop = ShutdownFlag::install().context("installing signal handlers")?;
     let report = deploy::figure6::run(&load_launch(&args.launch)?, &cfg, &stop)?;

@@ -24,6 +24,7 @@ use services::{Instance, ShutdownFlag};
 use crate::launch_file::LaunchFile;
 use crate::summary;
 use crate::supervisor::{RunOutcome, run_set};
+use crate::trials_journal::{self, Journal, RunIdentity};
 
 /// What to run.
 #[derive(Debug, Clone)]
@@ -47,6 +48,9 @@ pub struct TrialsConfig {
     pub jobs: usize,
     /// Where `trials.csv`, `summary.json` and `report.md` go.
     pub out: PathBuf,
+    /// Go on with the trials an earlier run of the same experiment left in `out`
+    /// ([`crate::trials_journal`]).
+    pub resume: bool,
 }
 
 /// What a point's sigma is the standard deviation of.
@@ -121,7 +125,25 @@ pub enum FailureReason {
 }
 
 impl FailureReason {
-    fn as_str(self) -> &'static str {
+    const ALL: [FailureReason; 9] = [
+        FailureReason::NoEngagement,
+        FailureReason::CamOut,
+        FailureReason::ObstacleNotCleared,
+        FailureReason::PrimitiveTimeout,
+        FailureReason::SeizedBolt,
+        FailureReason::PerceptionWrong,
+        FailureReason::SafetyStop,
+        FailureReason::Budget,
+        FailureReason::ProcessFailed,
+    ];
+
+    /// The reason named `name` in `trials.csv`.
+    pub fn parse(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|r| r.as_str() == name)
+    }
+
+    /// Its name in `trials.csv` and the reports.
+    pub fn as_str(self) -> &'static str {
         match self {
             FailureReason::NoEngagement => "no_engagement",
             FailureReason::CamOut => "cam_out",
@@ -318,30 +340,29 @@ fn summarise(sigma_mm: f64, rows: &[&TrialRow]) -> PointSummary {
 }
 
 pub(crate) fn write_csv(path: &Path, rows: &[TrialRow]) -> Result<()> {
-    let mut out = String::from(
-        "method,sigma_mm,obstacles,seed,success,steps,failure_reason,max_insert_torque_nm,sim_s,wall_s\n",
-    );
+    let mut out = String::from(trials_journal::HEADER);
+    out.push('\n');
     for r in rows {
-        out.push_str(&format!(
-            "{},{},{},{},{},{},{},{:.3},{:.3},{:.3}\n",
-            r.method,
-            r.sigma_mm,
-            r.obstacles,
-            r.seed,
-            r.success,
-            r.steps,
-            r.failure_reason.map_or("", FailureReason::as_str),
-            r.max_insert_torque_nm,
-            r.sim_s,
-            r.wall_s
-        ));
+        out.push_str(&trials_journal::csv_line(r));
+        out.push('\n');
     }
-    std::fs::write(path, out).with_context(|| format!("writing {}", path.display()))
+    trials_journal::write_atomically(path, &out)
 }
 
-fn report(cfg: &TrialsConfig, points: &[PointSummary], rows: &[TrialRow], wall_s: f64) -> String {
+fn report(
+    cfg: &TrialsConfig,
+    points: &[PointSummary],
+    rows: &[TrialRow],
+    wall_s: f64,
+    resumed: usize,
+) -> String {
+    let earlier = if resumed > 0 {
+        format!(" ({resumed} trials were run before, by a run this one resumed)")
+    } else {
+        String::new()
+    };
     let mut out = format!(
-        "# Trials: {} {} obstacles\n\n{}; {} trials per point, seeds {}..{}, {} at a time, {:.0} s wall.\n\n",
+        "# Trials: {} {} obstacles\n\n{}; {} trials per point, seeds {}..{}, {} at a time, {:.0} s wall{earlier}.\n\n",
         cfg.method,
         if cfg.obstacles { "with" } else { "without" },
         cfg.sweep.describe(),
@@ -469,16 +490,46 @@ pub fn draw_charts(
 /// the charts `success.png` and `steps.png` into `cfg.out`, and returns what they hold.
 pub fn run(base: &LaunchFile, cfg: &TrialsConfig, stop: &ShutdownFlag) -> Result<TrialsOutcome> {
     std::fs::create_dir_all(&cfg.out).with_context(|| format!("creating {}", cfg.out.display()))?;
-    let work = cfg
+    let all: Vec<(f64, u64)> = cfg
         .sigmas_mm
         .iter()
         .flat_map(|&s| (0..cfg.trials).map(move |i| (s, cfg.seed + i as u64)))
-        .map(|(s, seed)| Ok((s, seed, launch_for(base, cfg, s, seed)?)))
+        .collect();
+    let (journal, mut earlier) = Journal::open(&cfg.out, &RunIdentity::of(base, cfg)?, cfg.resume)?;
+    if let Some(extra) = earlier.values().find(|r| {
+        !cfg.sigmas_mm
+            .iter()
+            .any(|s| s.to_bits() == r.sigma_mm.to_bits())
+            || !(cfg.seed..cfg.seed + cfg.trials as u64).contains(&r.seed)
+    }) {
+        anyhow::bail!(
+            "{}: the earlier run has a trial this one does not ask for (sigma {} mm, seed {}): \
+             resume with the same --sigma-mm and at least as many --trials",
+            cfg.out.join("trials.csv").display(),
+            extra.sigma_mm,
+            extra.seed
+        );
+    }
+    let resumed = all
+        .iter()
+        .filter(|(s, seed)| earlier.contains_key(&trials_journal::key(*s, *seed)))
+        .count();
+    if resumed > 0 {
+        eprintln!(
+            "trials: {resumed} of {} done by an earlier run, {} to go",
+            all.len(),
+            all.len() - resumed
+        );
+    }
+    let work = all
+        .iter()
+        .filter(|(s, seed)| !earlier.contains_key(&trials_journal::key(*s, *seed)))
+        .map(|&(s, seed)| Ok((s, seed, launch_for(base, cfg, s, seed)?)))
         .collect::<Result<Vec<_>>>()?;
     let next = AtomicUsize::new(0);
     let done = AtomicUsize::new(0);
-    let rows: Mutex<Vec<Option<Result<TrialRow>>>> =
-        Mutex::new((0..work.len()).map(|_| None).collect());
+    let rows: Mutex<(Journal, Vec<Option<Result<TrialRow>>>)> =
+        Mutex::new((journal, (0..work.len()).map(|_| None).collect()));
     let t0 = Instant::now();
     std::thread::scope(|scope| {
         for _ in 0..cfg.jobs.max(1) {
@@ -494,7 +545,10 @@ pub fn run(base: &LaunchFile, cfg: &TrialsConfig, stop: &ShutdownFlag) -> Result
                         // Cut short by the stop: not a result.
                         break;
                     }
-                    if let Ok(mut rows) = rows.lock() {
+                    if let Ok(mut guard) = rows.lock() {
+                        let (journal, rows) = &mut *guard;
+                        // A trial that is not on disk is not done: its error ends the run.
+                        let row = row.and_then(|r| journal.append(&r).map(|()| r));
                         rows[k] = Some(row);
                     }
                     let n = done.fetch_add(1, Ordering::Relaxed) + 1;
@@ -504,20 +558,27 @@ pub fn run(base: &LaunchFile, cfg: &TrialsConfig, stop: &ShutdownFlag) -> Result
         }
     });
     eprintln!();
-    let rows: Vec<TrialRow> = rows
+    let (_journal, new_rows) = rows
         .into_inner()
-        .map_err(|_| anyhow::anyhow!("a trial worker panicked"))?
-        .into_iter()
-        .flatten()
-        .collect::<Result<_>>()?;
-    if rows.len() < work.len() {
-        // Hours of trials are not thrown away: the finished ones are kept.
-        let path = cfg.out.join("trials.csv");
-        write_csv(&path, &rows)?;
+        .map_err(|_| anyhow::anyhow!("a trial worker panicked"))?;
+    for (k, row) in new_rows.into_iter().enumerate() {
+        if let Some(row) = row {
+            let row = row?;
+            earlier.insert(trials_journal::key(work[k].0, work[k].1), row);
+        }
+    }
+    // Every finished trial, in the order of the points and seeds.
+    let rows: Vec<TrialRow> = all
+        .iter()
+        .filter_map(|(s, seed)| earlier.remove(&trials_journal::key(*s, *seed)))
+        .collect();
+    let path = cfg.out.join("trials.csv");
+    write_csv(&path, &rows)?;
+    if rows.len() < all.len() {
         anyhow::bail!(
-            "stopped after {} of {} trials; the finished ones are in {}",
+            "stopped after {} of {} trials; the finished ones are in {} (--resume goes on with them)",
             rows.len(),
-            work.len(),
+            all.len(),
             path.display()
         );
     }
@@ -532,16 +593,15 @@ pub fn run(base: &LaunchFile, cfg: &TrialsConfig, stop: &ShutdownFlag) -> Result
             )
         })
         .collect();
-    write_csv(&cfg.out.join("trials.csv"), &rows)?;
     let summary = serde_json::json!({
         "method": cfg.method, "obstacles": cfg.obstacles, "sigma": cfg.sweep.describe(),
-        "trials": cfg.trials,
+        "trials": cfg.trials, "resumed_trials": resumed,
         "seed": cfg.seed, "jobs": cfg.jobs, "wall_s": wall_s, "points": points,
     });
     let path = cfg.out.join("summary.json");
     std::fs::write(&path, serde_json::to_string_pretty(&summary)? + "\n")
         .with_context(|| format!("writing {}", path.display()))?;
-    let mut text = report(cfg, &points, &rows, wall_s);
+    let mut text = report(cfg, &points, &rows, wall_s, resumed);
     let obstacles = if cfg.obstacles { "with" } else { "without" };
     text.push('\n');
     text.push_str(&draw_charts(

@@ -212,4 +212,59 @@ fn trials_stopped_by_sigint_keep_the_finished_ones() {
     for r in &rows {
         assert!(r.contains(",true,3,"), "{r}");
     }
+
+    // Run again: not over the kept trials, nor on them with another experiment.
+    let again = |name: &str, extra: &[&str]| {
+        let mut args = vec!["trials", "--sigma-mm", "0", "--seed", "10", "--jobs", "2"];
+        args.extend_from_slice(&["--out", out.to_str().expect("utf-8 path")]);
+        args.extend_from_slice(extra);
+        start(&bin("disasm"), &args, &dir, name).finish(WATCHDOG)
+    };
+    let refused = again("not-resumed", &["--trials", "40"]);
+    assert!(!refused.status.success());
+    assert!(refused.stderr.contains("--resume"), "{}", refused.stderr);
+    let refused = again(
+        "other-method",
+        &["--trials", "40", "--resume", "--method", "classic"],
+    );
+    assert!(!refused.status.success());
+    assert!(
+        refused.stderr.contains("another experiment (method"),
+        "{}",
+        refused.stderr
+    );
+    // --resume runs only the missing trials (those the stop cut short, and one more) and
+    // keeps the finished ones as they were.
+    let seeds: Vec<u64> = rows
+        .iter()
+        .map(|r| {
+            r.split(',')
+                .nth(3)
+                .and_then(|s| s.parse().ok())
+                .expect("seed")
+        })
+        .collect();
+    let trials = seeds.iter().max().expect("rows") - 10 + 2;
+    let resumed = again("resumed", &["--trials", &trials.to_string(), "--resume"]);
+    assert!(resumed.status.success(), "{}", resumed.stderr);
+    assert!(
+        resumed.stderr.contains(&format!(
+            "{} of {trials} done by an earlier run",
+            rows.len()
+        )),
+        "{}",
+        resumed.stderr
+    );
+    let csv = std::fs::read_to_string(out.join("trials.csv")).expect("trials.csv");
+    let all: Vec<&str> = csv.lines().skip(1).collect();
+    assert_eq!(all.len() as u64, trials, "{csv}");
+    for (i, r) in all.iter().enumerate() {
+        assert!(
+            r.starts_with(&format!("neurosymbolic,0,false,{},true,3,", 10 + i)),
+            "{r}"
+        );
+    }
+    for r in &rows {
+        assert!(all.contains(r), "{r} was run again or changed");
+    }
 }
