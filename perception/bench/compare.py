@@ -4,7 +4,7 @@ measured in one run on the same images and models, both single-threaded.
     python perception/bench/compare.py --data DIR [--models DIR] [--frames N]
 
 `DIR` is a data set written by `sim dataset`. Runs `target/release/perception bench`
-(build it first: it times the geometry, and the pillar grid plus both nets, per frame),
+(build it first: it times the geometry, the pillar grid and both nets, per frame),
 writes the grids with `perception pillars`, times the same two models on them in
 onnxruntime (`pip install onnxruntime`), and prints p50/p99 of both nets per frame for each,
 and their ratio. Goals: both nets under 2 ms per frame in tract, within 1.5x of
@@ -70,6 +70,7 @@ def main():
     result = {
         "frames": args.frames,
         "tract_nets": {"p50_us": tract["nets"]["p50_us"], "p99_us": tract["nets"]["p99_us"]},
+        "tract_grid": {"p50_us": tract["grid"]["p50_us"], "p99_us": tract["grid"]["p99_us"]},
         "tract_geometry": {"p50_us": tract["geometry"]["p50_us"], "p99_us": tract["geometry"]["p99_us"]},
         "tract_frame": {"p50_us": tract["frame"]["p50_us"], "p99_us": tract["frame"]["p99_us"]},
         "onnxruntime_nets": ort_r,
@@ -81,8 +82,9 @@ def main():
     print(f"{args.frames} frames, one thread, both nets per frame (onnxruntime {ort_r['version']})")
     print(f"{'':<28} {'p50 us':>9} {'p99 us':>9}")
     rows = [
-        ("tract: grid + both nets", result["tract_nets"]),
+        ("tract: both nets", result["tract_nets"]),
         ("onnxruntime: both nets", result["onnxruntime_nets"]),
+        ("tract: pillar grid (input)", result["tract_grid"]),
         ("tract: geometric outputs", result["tract_geometry"]),
         ("tract: whole frame", result["tract_frame"]),
     ]

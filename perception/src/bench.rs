@@ -1,6 +1,6 @@
 //! `perception bench`: what a wrist frame costs, single-threaded, on real images.
 //!
-//! Times both nets together (what the frame loop runs) and the geometric outputs (bolt
+//! Times both nets together, their input (the pillar grid) and the geometric outputs (bolt
 //! offset and obstacles) on the images of a data set, cycling through them, after a warm-up
 //! of one pass over the first images. `perception/bench/compare.py` runs this and the same
 //! models in onnxruntime in one go.
@@ -12,7 +12,7 @@ use services::clock::monotonic_ns;
 use crate::dataset::{Dataset, DatasetError};
 use crate::eval::EvalError;
 use crate::geometry::WristGeometry;
-use crate::neural::{ModelError, NeuralPredicates};
+use crate::neural::NeuralPredicates;
 
 /// Frames run before timing starts.
 const WARM_UP: usize = 50;
@@ -24,8 +24,10 @@ const MAX_IMAGES: usize = 200;
 pub struct BenchReport {
     /// Frames timed.
     pub frames: usize,
-    /// The pillar grid and both nets on one frame.
+    /// Both nets on one frame's pillar grid: what onnxruntime is compared with.
     pub nets: LatencySummary,
+    /// The pillar grid, the nets' input, from the geometry's points.
+    pub grid: LatencySummary,
     /// The geometric outputs on one frame.
     pub geometry: LatencySummary,
     /// Both together: a frame's perception compute.
@@ -50,6 +52,7 @@ pub fn run(
         }));
     }
     let mut h_nets = services::LatencyHistogram::new("both nets");
+    let mut h_grid = services::LatencyHistogram::new("pillar grid");
     let mut h_geometry = services::LatencyHistogram::new("geometry");
     let mut h_frame = services::LatencyHistogram::new("frame");
     for k in 0..WARM_UP + frames {
@@ -58,25 +61,28 @@ pub fn run(
         // A frame without a head is a result too: its cost counts.
         let _ = geometry.estimate(frame);
         let t1 = monotonic_ns();
-        match nets.infer(frame.header.tick, geometry) {
-            Ok(_) | Err(ModelError::NoPackTop { .. }) => {}
-            Err(source) => {
-                return Err(EvalError::Model {
-                    index: k % images.len(),
-                    source,
-                });
-            }
-        }
+        let grid = nets.build_grid(geometry);
         let t2 = monotonic_ns();
+        if grid && let Err(source) = nets.run_nets(frame.header.tick) {
+            return Err(EvalError::Model {
+                index: k % images.len(),
+                source,
+            });
+        }
+        let t3 = monotonic_ns();
         if k >= WARM_UP {
             h_geometry.record_ns(t1 - t0);
-            h_nets.record_ns(t2 - t1);
-            h_frame.record_ns(t2 - t0);
+            h_grid.record_ns(t2 - t1);
+            if grid {
+                h_nets.record_ns(t3 - t2);
+            }
+            h_frame.record_ns(t3 - t0);
         }
     }
     Ok(BenchReport {
         frames,
         nets: h_nets.summary(),
+        grid: h_grid.summary(),
         geometry: h_geometry.summary(),
         frame: h_frame.summary(),
     })
@@ -92,6 +98,7 @@ impl std::fmt::Display for BenchReport {
         )?;
         for (name, s) in [
             ("both nets", &self.nets),
+            ("grid", &self.grid),
             ("geometry", &self.geometry),
             ("frame", &self.frame),
         ] {

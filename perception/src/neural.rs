@@ -310,9 +310,20 @@ impl NeuralPredicates {
         tick: u64,
         geometry: &WristGeometry,
     ) -> Result<PredicateProbabilities, ModelError> {
-        if !self.grid.build(geometry) {
+        if !self.build_grid(geometry) {
             return Err(ModelError::NoPackTop { tick });
         }
+        self.run_nets(tick)
+    }
+
+    /// Builds the nets' input from the frame `geometry` last estimated; false when it shows
+    /// no pack top. [`Self::infer`] is this and [`Self::run_nets`]; apart, they are timed apart.
+    pub fn build_grid(&mut self, geometry: &WristGeometry) -> bool {
+        self.grid.build(geometry)
+    }
+
+    /// Both nets on the grid [`Self::build_grid`] last built, for the frame of `tick`.
+    pub fn run_nets(&mut self, tick: u64) -> Result<PredicateProbabilities, ModelError> {
         // Each net's planes of the grid; one tensor for both when they take the same (a
         // `TValue` is shared, not copied).
         let tensor = |channels: usize| -> Result<TValue, ModelError> {
