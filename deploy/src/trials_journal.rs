@@ -4,7 +4,8 @@
 //!
 //! A run is only resumed by the same experiment: `DIR/run.json` holds what the trials'
 //! results depend on (method, sweep, scenario, first seed, and a fingerprint of the process
-//! binaries and the launch file, the models being compiled into `perception`), and a run
+//! binaries, the launch file and the scenarios, URDF and domains the processes read; the
+//! models are compiled into `perception`), and a run
 //! that differs in any of them is refused with the field named.
 
 use std::collections::HashMap;
@@ -31,9 +32,14 @@ pub struct RunIdentity {
     pub scenario: String,
     /// Seed of trial 0.
     pub seed: u64,
-    /// CRC-32 of every process binary of the launch file and of its process list, hex.
+    /// CRC-32 of every process binary of the launch file, of its process list and of the
+    /// files the processes read at run time ([`RUN_TIME_FILES`]), hex.
     pub build: String,
 }
+
+/// The directories of the source tree whose files the processes read at run time, by
+/// default: the shipped scenarios, the robot's URDF, the planner's domain.
+const RUN_TIME_FILES: [&str; 3] = ["sim/scenarios", "sim/assets", "planner/domains"];
 
 impl RunIdentity {
     /// The identity of `cfg` run on `base`, reading the binaries `base` starts.
@@ -46,6 +52,20 @@ impl RunIdentity {
             let bytes =
                 std::fs::read(&path).with_context(|| format!("reading {}", path.display()))?;
             crc.update(&bytes);
+        }
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+        for dir in RUN_TIME_FILES {
+            let dir = root.join(dir);
+            let mut files: Vec<PathBuf> = match std::fs::read_dir(&dir) {
+                Ok(entries) => entries.filter_map(|e| e.ok().map(|e| e.path())).collect(),
+                // A binary run away from its source tree reads none of them.
+                Err(_) => continue,
+            };
+            files.sort();
+            for f in files.iter().filter(|f| f.is_file()) {
+                crc.update(f.file_name().unwrap_or_default().as_encoded_bytes());
+                crc.update(&std::fs::read(f).with_context(|| format!("reading {}", f.display()))?);
+            }
         }
         Ok(Self {
             method: cfg.method.clone(),
@@ -70,7 +90,7 @@ impl RunIdentity {
             ("scenario", self.scenario.clone(), now.scenario.clone()),
             ("seed", self.seed.to_string(), now.seed.to_string()),
             (
-                "build (the process binaries or the launch file)",
+                "build (the process binaries, the launch file, or the scenarios, URDF or domains)",
                 self.build.clone(),
                 now.build.clone(),
             ),
