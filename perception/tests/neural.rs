@@ -34,50 +34,54 @@ fn geometry() -> WristGeometry {
     .unwrap()
 }
 
-/// A seed no training split uses (train 1, validation 2, test 3).
+/// A seed no training split uses (train 1 and 4, validation 2 and 5, test 3 and 6).
 const FRESH_SEED: u64 = 7;
 
 #[test]
 fn the_committed_nets_meet_their_accuracy_on_a_fresh_data_set() {
+    // The situations as they come: offsets uniform to 10 mm, every obstacle kind anywhere
+    // from the bolt axis to 15 mm outside the zone, the noise model on.
     let path = root().join("sim/scenarios/obstacle.toml");
     let scenario = Scenario::from_file(&path).unwrap();
     let out = scratch("fresh");
     let options = sim::dataset::DatasetOptions {
-        n: 400,
+        n: 1000,
         seed: FRESH_SEED,
         out: out.clone(),
         hover_m: (0.03, 0.08),
         jobs: 2,
-        sampling: sim::dataset::Sampling::Boundary,
+        sampling: sim::dataset::Sampling::Uniform,
     };
     sim::dataset::generate(&scenario, &path, &options, |_| {}).unwrap();
     let data = Dataset::open(&out).unwrap();
-    let mut nets = NeuralPredicates::load(&models()).unwrap();
+    let mut nets = NeuralPredicates::built_in().unwrap();
     let report = perception::eval::evaluate(&data, &mut nets, &mut geometry()).unwrap();
     println!("{report}");
     let [aim, clear] = [&report.neural[0], &report.neural[1]];
-    // What the committed models give on 2000 fresh images (MODEL_CARD.md: 92 % each, ECE
-    // 0.02), less the spread of a 400-image set: a worse model fails here.
-    assert!(aim.accuracy >= 0.89, "target_aim {:.4}", aim.accuracy);
-    assert!(clear.accuracy >= 0.87, "target_clear {:.4}", clear.accuracy);
+    // The goals are 99 % and 98 % (the committed models: 99.1 % and 98.45 % on 2000 images,
+    // MODEL_CARD.md); a set of 1000 allows half a percent of spread below them, no more:
+    // a worse model fails here.
+    assert!(aim.accuracy >= 0.985, "target_aim {:.4}", aim.accuracy);
+    assert!(clear.accuracy >= 0.975, "target_clear {:.4}", clear.accuracy);
     assert!(
-        aim.ece <= 0.06 && clear.ece <= 0.06,
+        aim.ece <= 0.03 && clear.ece <= 0.03,
         "ECE {} {}",
         aim.ece,
         clear.ece
     );
     // Away from the boundary band errors are rare; the geometry's probabilities are worse.
     assert!(
-        aim.away_from_boundary.accuracy >= 0.95,
+        aim.away_from_boundary.accuracy >= 0.99,
         "{:?}",
         aim.away_from_boundary
     );
     assert!(
-        clear.away_from_boundary.accuracy >= 0.95,
+        clear.away_from_boundary.accuracy >= 0.99,
         "{:?}",
         clear.away_from_boundary
     );
     assert!(clear.accuracy > report.geometric[1].accuracy);
+    assert!(aim.accuracy > report.geometric[0].accuracy);
     assert!(clear.ece < report.geometric[1].ece && aim.ece < report.geometric[0].ece);
     std::fs::remove_dir_all(&out).unwrap();
 }

@@ -9,7 +9,7 @@
 #      validation split, exports ONNX (opset 17) and checks onnxruntime against JAX,
 #   4. writes perception/models/training.json and MODEL_CARD.md with the test numbers.
 # Everything it downloads is in requirements.txt; the data sets go to target/perception-data.
-# Environment: TRAIN_N (default 16000 per sampling), EPOCHS (default 9), SEED (default 0), JOBS (default 2).
+# Environment: TRAIN_N (default 32000 per sampling), EPOCHS (default 12), SEED (default 0), JOBS (default 2).
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 root="$(cd "$here/../.." && pwd)"
@@ -25,8 +25,8 @@ cargo build --release -p sim -p perception --manifest-path "$root/Cargo.toml"
 sim="$root/target/release/sim"
 # Boundary-heavy sets teach the decision near the thresholds; uniform ones the situations
 # as they come (offsets to 10 mm, obstacles anywhere, heads hidden under blocks).
-"$sim" dataset --n "${TRAIN_N:-16000}" --seed 1 --out "$data/train" --jobs "${JOBS:-2}"
-"$sim" dataset --n "${TRAIN_N:-16000}" --seed 4 --out "$data/train_u" --sampling uniform --jobs "${JOBS:-2}"
+"$sim" dataset --n "${TRAIN_N:-32000}" --seed 1 --out "$data/train" --jobs "${JOBS:-2}"
+"$sim" dataset --n "${TRAIN_N:-32000}" --seed 4 --out "$data/train_u" --sampling uniform --jobs "${JOBS:-2}"
 "$sim" dataset --n 2000 --seed 2 --out "$data/val" --jobs "${JOBS:-2}"
 "$sim" dataset --n 2000 --seed 5 --out "$data/val_u" --sampling uniform --jobs "${JOBS:-2}"
 "$sim" dataset --n 2000 --seed 3 --out "$data/test" --jobs "${JOBS:-2}"
@@ -37,5 +37,5 @@ for split in train train_u val val_u test test_u; do
 done
 
 "$venv/bin/python" "$here/train.py" --train "$data/train,$data/train_u" --val "$data/val,$data/val_u" \
-    --test "$data/test_u" --out "$root/perception/models" --epochs "${EPOCHS:-9}" --lr 2e-3 \
+    --test "$data/test_u" --out "$root/perception/models" --epochs "${EPOCHS:-12}" --lr 2e-3 \
     --shared --flip --channels 10 --seed "${SEED:-0}"
