@@ -62,7 +62,11 @@ fn the_committed_nets_meet_their_accuracy_on_a_fresh_data_set() {
     // MODEL_CARD.md); a set of 1000 allows half a percent of spread below them, no more:
     // a worse model fails here.
     assert!(aim.accuracy >= 0.985, "target_aim {:.4}", aim.accuracy);
-    assert!(clear.accuracy >= 0.975, "target_clear {:.4}", clear.accuracy);
+    assert!(
+        clear.accuracy >= 0.975,
+        "target_clear {:.4}",
+        clear.accuracy
+    );
     assert!(
         aim.ece <= 0.03 && clear.ece <= 0.03,
         "ECE {} {}",
