@@ -8,7 +8,7 @@ use clap::{Parser, Subcommand};
 use deploy::bench_ipc::{self, Wakeup};
 use deploy::launch_file::{LaunchFile, add_args};
 use deploy::summary::{self, RunProfile};
-use deploy::supervisor::{RunOutcome, RunResult, run_set};
+use deploy::supervisor::{ChildOutput, RunOutcome, RunResult, run_set};
 use services::machine::Machine;
 use services::{Instance, ShutdownFlag};
 
@@ -247,7 +247,7 @@ fn run_once(
         .unwrap_or_else(|| std::env::temp_dir().join(format!("disasm-{name}")));
     let stop = ShutdownFlag::install().context("installing signal handlers")?;
     tracing::info!("instance {instance}, launch file {}", launch.source);
-    let result = run_set(launch, &instance, &dir, &stop)?;
+    let result = run_set(launch, &instance, &dir, &stop, ChildOutput::Terminal)?;
     if reports.is_none() {
         let _ = std::fs::remove_dir_all(&dir);
     }

@@ -6,7 +6,7 @@
 //! every child is reaped, what killed children left in shared memory is cleaned up and the
 //! instance is checked for leftovers.
 
-use std::io::{BufRead, BufReader};
+use std::io::{BufRead, BufReader, Write as _};
 use std::os::unix::process::{CommandExt, ExitStatusExt};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Stdio};
@@ -172,7 +172,13 @@ pub fn run_set(
     instance: &Instance,
     report_dir: &Path,
     stop: &ShutdownFlag,
+    output: ChildOutput,
 ) -> Result<RunResult, StartError> {
+    // A set among many (trials) keeps its comings and goings out of the terminal.
+    let note = |msg: String| match output {
+        ChildOutput::Terminal => tracing::info!("{msg}"),
+        ChildOutput::Files => tracing::debug!("{msg}"),
+    };
     std::fs::create_dir_all(report_dir).map_err(|cause| StartError::ReportDir {
         dir: report_dir.display().to_string(),
         cause,
@@ -193,9 +199,9 @@ pub fn run_set(
     let started = Instant::now();
     let mut running: Vec<Running> = Vec::new();
     for (spec, path) in launch.processes.iter().zip(&paths) {
-        match spawn(spec, path, instance, report_dir) {
+        match spawn(spec, path, instance, report_dir, output) {
             Ok(r) => {
-                tracing::info!("started {} (pid {})", r.name, r.child.id());
+                note(format!("started {} (pid {})", r.name, r.child.id()));
                 running.push(r);
             }
             Err(e) => {
@@ -219,7 +225,7 @@ pub fn run_set(
                 let pid = r.child.id();
                 let terminated = stopping.as_ref().is_some_and(|s| s.termed);
                 if status.success() {
-                    tracing::info!("{} (pid {pid}) exited cleanly", r.name);
+                    note(format!("{} (pid {pid}) exited cleanly", r.name));
                     if r.name == launch.run.ends_with && stopping.is_none() {
                         stopping = Some(Stopping::after(grace));
                     }
@@ -250,7 +256,11 @@ pub fn run_set(
             let now = Instant::now();
             if !s.termed && now >= s.term_at {
                 for r in running.iter().filter(|r| r.status.is_none()) {
-                    tracing::info!("sending SIGTERM to {} (pid {})", r.name, r.child.id());
+                    note(format!(
+                        "sending SIGTERM to {} (pid {})",
+                        r.name,
+                        r.child.id()
+                    ));
                     send_signal(r.child.id(), libc::SIGTERM);
                 }
                 s.termed = true;
@@ -319,11 +329,21 @@ fn cleanup_dead(instance: &Instance) {
     }
 }
 
+/// Where the children's stderr (their logs) goes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ChildOutput {
+    /// To the launcher's stderr, each line prefixed with the process's name (one run).
+    Terminal,
+    /// To `<report dir>/<process>.log` (one of many runs: trials keep a failed trial's).
+    Files,
+}
+
 fn spawn(
     spec: &crate::launch_file::ProcessSpec,
     path: &PathBuf,
     instance: &Instance,
     report_dir: &Path,
+    output: ChildOutput,
 ) -> Result<Running, StartError> {
     let report = report_dir.join(format!("{}.json", spec.name));
     let _ = std::fs::remove_file(&report);
@@ -353,11 +373,33 @@ fn spawn(
         path: path.display().to_string(),
         cause,
     })?;
+    let log = match output {
+        ChildOutput::Terminal => None,
+        ChildOutput::Files => {
+            let path = report_dir.join(format!("{}.log", spec.name));
+            match std::fs::File::create(&path) {
+                Ok(f) => Some(f),
+                Err(e) => {
+                    tracing::warn!(
+                        "cannot write {}: {e}; its log goes to stderr",
+                        path.display()
+                    );
+                    None
+                }
+            }
+        }
+    };
     let forwarder = child.stderr.take().map(|stderr| {
         let name = spec.name.clone();
         std::thread::spawn(move || {
+            let mut log = log.map(std::io::BufWriter::new);
             for line in BufReader::new(stderr).lines().map_while(Result::ok) {
-                eprintln!("{name:>13} | {line}");
+                match log.as_mut() {
+                    Some(f) => {
+                        let _ = writeln!(f, "{line}");
+                    }
+                    None => eprintln!("{name:>13} | {line}"),
+                }
             }
         })
     });

@@ -23,7 +23,7 @@ use services::{Instance, ShutdownFlag};
 
 use crate::launch_file::LaunchFile;
 use crate::summary;
-use crate::supervisor::{RunOutcome, run_set};
+use crate::supervisor::{ChildOutput, RunOutcome, run_set};
 use crate::trials_journal::{self, Journal, RunIdentity};
 
 /// What to run.
@@ -258,9 +258,22 @@ fn run_trial(
     let instance = Instance::new(&name)?;
     let dir = std::env::temp_dir().join(format!("disasm-{name}"));
     let t0 = Instant::now();
-    let result = run_set(launch, &instance, &dir, stop);
-    let _ = std::fs::remove_dir_all(&dir);
-    let result = result?;
+    let result = run_set(launch, &instance, &dir, stop, ChildOutput::Files);
+    let keep = |row: &TrialRow| {
+        // A failed trial keeps its processes' logs and reports; a successful one leaves
+        // nothing.
+        if !row.success && !stop.is_requested() {
+            keep_failed(&dir, &cfg.out, row);
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+    };
+    let result = match result {
+        Ok(r) => r,
+        Err(e) => {
+            let _ = std::fs::remove_dir_all(&dir);
+            return Err(e.into());
+        }
+    };
     let wall_s = t0.elapsed().as_secs_f64();
     let episode = summary::episode(&result.reports, &result.robot_side);
     let mut row = TrialRow {
@@ -276,6 +289,7 @@ fn run_trial(
         wall_s,
     };
     let (Some(e), RunOutcome::Completed) = (episode, &result.outcome) else {
+        keep(&row);
         return Ok(row);
     };
     row.steps = e.steps.len();
@@ -301,7 +315,37 @@ fn run_trial(
                 .unwrap_or(FailureReason::Budget),
         )
     };
+    keep(&row);
     Ok(row)
+}
+
+/// Where a failed trial's logs and reports are kept: `out/failed/sigma<S>-seed<N>/`.
+pub fn failed_dir(out: &Path, sigma_mm: f64, seed: u64) -> PathBuf {
+    out.join("failed")
+        .join(format!("sigma{sigma_mm}-seed{seed}"))
+}
+
+/// Copies the files of a failed trial's run directory (`<process>.log`, `<process>.json`)
+/// to [`failed_dir`]; a file that cannot be copied is skipped with a warning, not fatal.
+fn keep_failed(run_dir: &Path, out: &Path, row: &TrialRow) {
+    let to = failed_dir(out, row.sigma_mm, row.seed);
+    if let Err(e) = std::fs::create_dir_all(&to) {
+        tracing::warn!(
+            "cannot keep the logs of a failed trial in {}: {e}",
+            to.display()
+        );
+        return;
+    }
+    let Ok(entries) = std::fs::read_dir(run_dir) else {
+        return;
+    };
+    for f in entries.filter_map(|e| e.ok().map(|e| e.path())) {
+        if let Some(name) = f.file_name()
+            && let Err(e) = std::fs::copy(&f, to.join(name))
+        {
+            tracing::warn!("cannot keep {}: {e}", f.display());
+        }
+    }
 }
 
 fn summarise(sigma_mm: f64, rows: &[&TrialRow]) -> PointSummary {
@@ -394,7 +438,10 @@ fn report(
     }
     let failed: Vec<&TrialRow> = rows.iter().filter(|r| !r.success).collect();
     if !failed.is_empty() {
-        out.push_str("\nFailed trials, each reproduced by its command:\n\n");
+        out.push_str(
+            "\nFailed trials, each reproduced by its command (the processes' logs and reports \
+             of each are in `failed/sigma<S>-seed<N>/`):\n\n",
+        );
         let scenario = &cfg.scenario;
         for r in failed.iter().take(MAX_LISTED_FAILURES) {
             out.push_str(&format!(

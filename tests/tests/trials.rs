@@ -44,7 +44,14 @@ fn trials(method: &str, dir: &std::path::Path) -> Vec<Vec<String>> {
             "{}",
             done.stdout
         );
+        // With its processes' logs and reports; the processes' logs are not on the terminal.
+        let kept = out.join("failed/sigma5-seed10");
+        for file in ["planner.log", "sim.log", "planner.json"] {
+            assert!(kept.join(file).is_file(), "no {file} in {}", kept.display());
+        }
+        assert!(!out.join("failed/sigma0-seed10").exists());
     }
+    assert!(!done.stderr.contains("planner |"), "{}", done.stderr);
     for file in ["summary.json", "report.md"] {
         assert!(out.join(file).is_file(), "{method}: no {file}");
     }
