@@ -15,5 +15,6 @@ pub mod eval;
 pub mod frame_loop;
 pub mod geometric_predicates;
 pub mod geometry;
+pub mod global_bolts;
 pub mod neural;
 pub mod pillars;
