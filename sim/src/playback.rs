@@ -209,10 +209,12 @@ impl BusTap for ReplayCheck<'_> {
     }
 }
 
-/// The tick of a payload: every message starts with its `Header` (seq, then tick).
+/// The tick of a payload: every message starts with its `Header`.
 fn tick_of(payload: Option<&[u8]>) -> Option<u64> {
-    let bytes: [u8; 8] = payload?.get(8..16)?.try_into().ok()?;
-    Some(u64::from_le_bytes(bytes))
+    let head = payload?.get(..std::mem::size_of::<shared_types::Header>())?;
+    bytemuck::try_pod_read_unaligned::<shared_types::Header>(head)
+        .ok()
+        .map(|h| h.tick)
 }
 
 /// A message of the set as Rust prints it.
