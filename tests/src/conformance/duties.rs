@@ -190,23 +190,31 @@ pub fn commands_apply_to_their_tick(side: &RobotSide, tag: &str) -> Verdict {
             // A marker that tells the commands of neighbouring ticks apart.
             real.tau[6] += if k % 2 == 0 { 0.5 } else { -0.5 };
             sent.insert(k, real);
-            // Sent after the real one, so "the newest command" is always a wrong one.
-            let mut wrong = Vec::new();
-            for other in [Some(k + 1), k.checked_sub(1)].into_iter().flatten() {
-                let mut decoy = real;
-                decoy.header.tick = other;
-                decoy.tau[6] += 3.0;
-                wrong.push(decoy);
-            }
-            let mut all = vec![real];
-            all.extend(wrong);
+            let decoy = |tick: u64| {
+                let mut d = real;
+                d.header.tick = tick;
+                d.tau[6] += 3.0;
+                d
+            };
+            // One naming the next tick before the real one: drained with it when the real
+            // one is on time. One naming the tick before after it, so "the newest command"
+            // is always a wrong one.
+            let mut all = vec![decoy(k + 1), real];
+            all.extend(k.checked_sub(1).map(decoy));
             all
         })?;
         unbraked(&states)?;
         let mut judged = 0;
+        let mut previous_on_time = false;
         for s in &states {
             let t = s.header.tick;
-            if t == 0 || s.missed_commands != 0 || has(s, robot_status::COMMAND_REFUSED) {
+            let on_time = s.missed_commands == 0 && !has(s, robot_status::COMMAND_REFUSED);
+            // After a miss, the late answer to the state before may still be queued, and its
+            // decoy naming tick t - 1 is then a valid command for t - 1 if the real one is
+            // late too: only a tick whose previous tick was on time is judged.
+            let judge = t > 0 && on_time && previous_on_time;
+            previous_on_time = on_time;
+            if !judge {
                 continue;
             }
             let Some(cmd) = sent.get(&(t - 1)) else {
