@@ -476,6 +476,8 @@ pub fn tool_spindle(side: &RobotSide, tag: &str) -> Verdict {
             cmd.spindle_setpoint = SPEED;
             vec![cmd]
         })?;
+        // A stand-in controller that fell behind brakes the arm and stops the spindle.
+        unbraked(&states)?;
         let (first, last) = (&states[0], &states[states.len() - 1]);
         let secs = (last.header.tick - first.header.tick) as f64 * 1e-3;
         let turned = last.spindle_angle - first.spindle_angle;
