@@ -18,25 +18,14 @@
 use std::time::{Duration, Instant};
 
 use perception::global_bolts::{GlobalAccumulator, GlobalBoltsConfig, GlobalEstimate};
-use shared_types::{CameraId, DepthFrame, JointCommand, NUM_JOINTS};
+use shared_types::{CameraId, DepthFrame, NUM_JOINTS};
 use sim::{Scenario, World};
-
-fn hold(w: &mut World, q: &[f64; NUM_JOINTS]) {
-    let s = w.measure(w.tick());
-    let g = w.gravity_torques();
-    let mut cmd = JointCommand::zero(w.tick());
-    for i in 0..NUM_JOINTS {
-        cmd.tau[i] = g[i] + 300.0 * (q[i] - s.q[i]) - 20.0 * s.qd[i];
-    }
-    w.apply(&cmd);
-    w.step();
-}
 
 fn settled(s: &Scenario, seed: u64, q: &[f64; NUM_JOINTS]) -> World {
     let mut w = World::from_scenario(s, seed).unwrap();
     w.set_joint_positions(q).unwrap();
     for _ in 0..500 {
-        hold(&mut w, q);
+        w.hold_at(q);
     }
     w
 }
@@ -169,7 +158,7 @@ fn main() {
         let mut acc = GlobalAccumulator::new();
         for k in 1..=nmax {
             for _ in 0..33 {
-                hold(&mut w, &q);
+                w.hold_at(&q);
             }
             w.render(CameraId::Global, &mut frame);
             let t = Instant::now();

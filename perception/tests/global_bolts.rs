@@ -19,7 +19,7 @@ use perception::global_bolts::{
     BoltEstimate, GlobalAccumulator, GlobalBoltsConfig, GlobalBoltsError, GlobalEstimate,
     UnknownReason, Visibility,
 };
-use shared_types::{CameraId, DepthFrame, JointCommand, NUM_JOINTS};
+use shared_types::{CameraId, DepthFrame, NUM_JOINTS};
 use sim::{Scenario, World};
 
 struct CountingAllocator;
@@ -84,24 +84,12 @@ fn parked(s: &Scenario) -> [f64; NUM_JOINTS] {
     q
 }
 
-/// Gravity compensation plus PD to `q`, one step.
-fn hold(w: &mut World, q: &[f64; NUM_JOINTS]) {
-    let s = w.measure(w.tick());
-    let g = w.gravity_torques();
-    let mut cmd = JointCommand::zero(w.tick());
-    for i in 0..NUM_JOINTS {
-        cmd.tau[i] = g[i] + 300.0 * (q[i] - s.q[i]) - 20.0 * s.qd[i];
-    }
-    w.apply(&cmd);
-    w.step();
-}
-
 /// A world of `scenario` for `seed` with the arm held at `q` and the obstacles settled.
 fn settled(scenario: &Scenario, seed: u64, q: &[f64; NUM_JOINTS]) -> World {
     let mut w = World::from_scenario(scenario, seed).unwrap();
     w.set_joint_positions(q).unwrap();
     for _ in 0..500 {
-        hold(&mut w, q);
+        w.hold_at(q);
     }
     w
 }
@@ -182,7 +170,7 @@ fn accumulate(scene: &mut Scene, acc: &mut GlobalAccumulator, n: u32) {
     let mut f = empty_frame();
     for _ in 0..n {
         for _ in 0..33 {
-            hold(&mut scene.world, &scene.q);
+            scene.world.hold_at(&scene.q);
         }
         scene.world.render(CameraId::Global, &mut f);
         acc.add(&f).unwrap();

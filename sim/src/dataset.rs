@@ -48,7 +48,7 @@ use std::path::{Path, PathBuf};
 use glamx::{DPose3, DQuat, DVec3};
 use serde::Serialize;
 use shared_types::dataset::{DatasetMeta, write_npy_f32};
-use shared_types::{CameraId, DepthFrame, JointCommand, NUM_JOINTS};
+use shared_types::{CameraId, DepthFrame, NUM_JOINTS};
 
 use crate::nutrunner::NutrunnerSpec;
 use crate::obstacles::{ObstacleKind, ObstacleSpec, default_block};
@@ -292,24 +292,12 @@ fn yaw_of(q: DQuat) -> f64 {
     x.y.atan2(x.x)
 }
 
-/// Holds the arm at `q` (gravity compensation plus PD) for one step.
-fn hold(w: &mut World, q: &[f64; NUM_JOINTS]) {
-    let s = w.measure(w.tick());
-    let g = w.gravity_torques();
-    let mut cmd = JointCommand::zero(w.tick());
-    for i in 0..NUM_JOINTS {
-        cmd.tau[i] = g[i] + 300.0 * (q[i] - s.q[i]) - 20.0 * s.qd[i];
-    }
-    w.apply(&cmd);
-    w.step();
-}
-
 /// Steps until every obstacle rests (slower than 1 mm/s and 0.02 rad/s for 20 ticks) or
 /// [`SETTLE_MAX_TICKS`], the arm held; then puts the arm back exactly at `q`.
 fn settle(w: &mut World, q: &[f64; NUM_JOINTS]) {
     let mut still = 0;
     for _ in 0..SETTLE_MAX_TICKS {
-        hold(w, q);
+        w.hold_at(q);
         let phys = w.physics();
         let resting = w.obstacle_bodies().all(|h| {
             phys.bodies

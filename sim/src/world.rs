@@ -930,6 +930,19 @@ impl World {
         self.arm.gravity_torques(&self.phys)
     }
 
+    /// Holds the arm at `q` for one step: gravity compensation plus a stiff PD, applied
+    /// and stepped. For scenes set up in tests, data sets and examples, not a controller.
+    pub fn hold_at(&mut self, q: &[f64; NUM_JOINTS]) {
+        let s = self.measure(self.tick());
+        let g = self.gravity_torques();
+        let mut cmd = JointCommand::zero(self.tick());
+        for i in 0..NUM_JOINTS {
+            cmd.tau[i] = g[i] + 300.0 * (q[i] - s.q[i]) - 20.0 * s.qd[i];
+        }
+        self.apply(&cmd);
+        self.step();
+    }
+
     /// The bolts (evaluation and tests).
     pub fn bolts(&self) -> &[Bolt] {
         &self.bolts
