@@ -289,23 +289,33 @@ mod tests {
         assert!(!nut.footprint_reaches([0.0, 0.0], 1.0, [0.0, 0.0155], r));
     }
 
-    #[test]
-    fn a_loose_bolts_footprint_is_its_outline_from_above() {
-        let s = spec(ObstacleKind::Bolt);
+    /// The world boxes of the colliders of a loose bolt resting at the origin, unturned.
+    fn resting_bolt_boxes(s: &ObstacleSpec) -> Vec<Aabb> {
         let mut world = PhysicsWorld::new();
         let body = build(
-            &s,
+            s,
             0,
             DVec3::new(0.0, 0.0, s.half_height()),
             DQuat::IDENTITY,
             &mut world,
         );
-        // Each collider's box seen from above: its corners lie on the footprint's edge (the
-        // 1 mm beyond them is 1 mm away.
-        for (_, c) in world.colliders.iter() {
-            let pose = world.bodies[body].position()
-                * c.position_wrt_parent().copied().unwrap_or_default();
-            let aabb = c.shape().compute_aabb(&pose);
+        world
+            .colliders
+            .iter()
+            .map(|(_, c)| {
+                let pose = world.bodies[body].position()
+                    * c.position_wrt_parent().copied().unwrap_or_default();
+                c.shape().compute_aabb(&pose)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_loose_bolts_footprint_is_its_outline_from_above() {
+        let s = spec(ObstacleKind::Bolt);
+        // Each collider's box seen from above: the middles of its sides lie on the
+        // footprint's edge, and 1 mm beyond them is 1 mm away.
+        for aabb in resting_bolt_boxes(&s) {
             let (lo, hi) = (aabb.mins, aabb.maxs);
             let mid_y = 0.5 * f64::from(lo.y + hi.y);
             let mid_x = 0.5 * f64::from(lo.x + hi.x);
@@ -329,22 +339,11 @@ mod tests {
 
     #[test]
     fn a_loose_bolt_rests_on_its_head_flat_and_its_shank_end() {
-        let s = spec(ObstacleKind::Bolt);
-        let mut world = PhysicsWorld::new();
-        let body = build(
-            &s,
-            0,
-            DVec3::new(0.0, 0.0, s.half_height()),
-            DQuat::IDENTITY,
-            &mut world,
-        );
         // The lowest point of each collider is at the surface (z = 0).
-        let mut lows = Vec::new();
-        for (_, c) in world.colliders.iter() {
-            let pose = world.bodies[body].position()
-                * c.position_wrt_parent().copied().unwrap_or_default();
-            lows.push(c.shape().compute_aabb(&pose).mins.z);
-        }
+        let lows: Vec<f32> = resting_bolt_boxes(&spec(ObstacleKind::Bolt))
+            .iter()
+            .map(|b| b.mins.z)
+            .collect();
         assert_eq!(lows.len(), 2);
         for z in lows {
             assert!(z.abs() < 1e-6, "{z}");
