@@ -83,7 +83,7 @@ pub fn run(base: &LaunchFile, cfg: &FigureConfig, stop: &ShutdownFlag) -> Result
         .iter()
         .flat_map(|(_, _, o)| o.rows.iter().cloned())
         .collect();
-    trials::write_csv(&cfg.out.join("trials.csv"), &rows)?;
+    crate::trials_journal::write_csv(&cfg.out.join("trials.csv"), &rows)?;
     let summary: Vec<_> = results
         .iter()
         .map(|(obstacles, method, o)| {

@@ -383,16 +383,6 @@ fn summarise(sigma_mm: f64, rows: &[&TrialRow]) -> PointSummary {
     }
 }
 
-pub(crate) fn write_csv(path: &Path, rows: &[TrialRow]) -> Result<()> {
-    let mut out = String::from(trials_journal::HEADER);
-    out.push('\n');
-    for r in rows {
-        out.push_str(&trials_journal::csv_line(r));
-        out.push('\n');
-    }
-    trials_journal::write_atomically(path, &out)
-}
-
 fn report(
     cfg: &TrialsConfig,
     points: &[PointSummary],
@@ -543,12 +533,14 @@ pub fn run(base: &LaunchFile, cfg: &TrialsConfig, stop: &ShutdownFlag) -> Result
         .flat_map(|&s| (0..cfg.trials).map(move |i| (s, cfg.seed + i as u64)))
         .collect();
     let (journal, mut earlier) = Journal::open(&cfg.out, &RunIdentity::of(base, cfg)?, cfg.resume)?;
-    if let Some(extra) = earlier.values().find(|r| {
-        !cfg.sigmas_mm
-            .iter()
-            .any(|s| s.to_bits() == r.sigma_mm.to_bits())
-            || !(cfg.seed..cfg.seed + cfg.trials as u64).contains(&r.seed)
-    }) {
+    let asked: std::collections::HashSet<_> = all
+        .iter()
+        .map(|&(s, seed)| trials_journal::key(s, seed))
+        .collect();
+    if let Some(extra) = earlier
+        .values()
+        .find(|r| !asked.contains(&trials_journal::key(r.sigma_mm, r.seed)))
+    {
         anyhow::bail!(
             "{}: the earlier run has a trial this one does not ask for (sigma {} mm, seed {}): \
              resume with the same --sigma-mm and at least as many --trials",
@@ -557,10 +549,8 @@ pub fn run(base: &LaunchFile, cfg: &TrialsConfig, stop: &ShutdownFlag) -> Result
             extra.seed
         );
     }
-    let resumed = all
-        .iter()
-        .filter(|(s, seed)| earlier.contains_key(&trials_journal::key(*s, *seed)))
-        .count();
+    // Every earlier trial is one this run asks for.
+    let resumed = earlier.len();
     if resumed > 0 {
         eprintln!(
             "trials: {resumed} of {} done by an earlier run, {} to go",
@@ -620,7 +610,7 @@ pub fn run(base: &LaunchFile, cfg: &TrialsConfig, stop: &ShutdownFlag) -> Result
         .filter_map(|(s, seed)| earlier.remove(&trials_journal::key(*s, *seed)))
         .collect();
     let path = cfg.out.join("trials.csv");
-    write_csv(&path, &rows)?;
+    trials_journal::write_csv(&path, &rows)?;
     if rows.len() < all.len() {
         anyhow::bail!(
             "stopped after {} of {} trials; the finished ones are in {} (--resume goes on with them)",

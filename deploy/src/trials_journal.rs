@@ -242,13 +242,7 @@ impl Journal {
         std::fs::write(&id_path, serde_json::to_string_pretty(identity)? + "\n")
             .with_context(|| format!("writing {}", id_path.display()))?;
         // The journal starts as the earlier rows, whole lines only.
-        let mut text = String::from(HEADER);
-        text.push('\n');
-        for r in &earlier {
-            text.push_str(&csv_line(r));
-            text.push('\n');
-        }
-        write_atomically(&path, &text)?;
+        write_csv(&path, &earlier)?;
         let done = earlier
             .into_iter()
             .map(|row| (key(row.sigma_mm, row.seed), row))
@@ -267,9 +261,15 @@ impl Journal {
     }
 }
 
-/// Writes `text` to `path` through a temporary file beside it, so `path` is never half
-/// written.
-pub fn write_atomically(path: &Path, text: &str) -> Result<()> {
+/// Writes `rows` as a `trials.csv` to `path` through a temporary file beside it, so `path`
+/// is never half written.
+pub fn write_csv(path: &Path, rows: &[TrialRow]) -> Result<()> {
+    let mut text = String::from(HEADER);
+    text.push('\n');
+    for r in rows {
+        text.push_str(&csv_line(r));
+        text.push('\n');
+    }
     let tmp = path.with_extension("csv.tmp");
     std::fs::write(&tmp, text).with_context(|| format!("writing {}", tmp.display()))?;
     std::fs::rename(&tmp, path).with_context(|| format!("writing {}", path.display()))
