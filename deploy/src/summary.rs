@@ -98,6 +98,22 @@ pub struct Episode {
     /// The bolts the planner worked on and did not take out, each with the outcome of its
     /// last failed primitive (`Seized`, `NoEngagement`, ...).
     pub bolts_not_removed: Vec<NotRemoved>,
+    /// What the global camera's survey gave, when the task asked for one.
+    pub survey: Option<SurveySummary>,
+}
+
+/// The survey's use, as the planner reports it: how many of the task's bolts took a head the
+/// global camera found, how many lay under something else, how many were not seen.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct SurveySummary {
+    /// Bolts moved onto a detected head.
+    pub refined: u64,
+    /// Bolts next to an object the camera saw (debris): hidden, coarse pose kept.
+    pub obstructed: u64,
+    /// Bolts neither found nor hidden: coarse pose kept.
+    pub unseen: u64,
+    /// Heads that matched no bolt of the task.
+    pub unmatched_heads: u64,
 }
 
 /// A bolt the planner worked on and did not take out.
@@ -154,6 +170,15 @@ pub fn episode(reports: &[ProcessReport], robot_side: &str) -> Option<Episode> {
         sim_s: count(sim, "ticks") as f64 * 1e-3,
         arm_pack_contact_ticks: count(sim, "arm_pack_contacts"),
         bolts_not_removed: not_removed(&planner.records),
+        survey: planner
+            .counters
+            .contains_key("survey_bolts_refined")
+            .then(|| SurveySummary {
+                refined: count(planner, "survey_bolts_refined"),
+                obstructed: count(planner, "survey_bolts_obstructed"),
+                unseen: count(planner, "survey_bolts_unseen"),
+                unmatched_heads: count(planner, "survey_heads_unmatched"),
+            }),
     })
 }
 
@@ -168,6 +193,13 @@ pub fn episode_table(e: &Episode) -> String {
         e.bolts_out,
         e.sim_s
     );
+    if let Some(s) = e.survey {
+        let _ = writeln!(
+            out,
+            "survey: {} bolt(s) found by the global camera, {} hidden by debris, {} not seen, {} other head(s)",
+            s.refined, s.obstructed, s.unseen, s.unmatched_heads
+        );
+    }
     let _ = writeln!(
         out,
         "{:>4} {:>4}  {:<12} {:<18} {:>7} {:>8} {:>7} {:>9}  plan chosen",
@@ -180,7 +212,9 @@ pub fn episode_table(e: &Episode) -> String {
             out,
             "{:>4} {:>4}  {:<12} {:<18} {:>7.3} {:>8.3} {:>7} {:>9.2}  {}",
             i + 1,
-            s["bolt"].as_u64().unwrap_or(0),
+            s["bolt"]
+                .as_u64()
+                .map_or_else(|| "-".to_owned(), |b| b.to_string()),
             text("primitive"),
             text("outcome"),
             num("p_aim"),

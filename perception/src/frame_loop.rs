@@ -1,5 +1,6 @@
 //! The loop: one `PredicateBelief` for every wrist frame, stamped with the frame's tick,
-//! carrying the geometry of that frame.
+//! carrying the geometry of that frame; and the global frames a survey asks for, averaged
+//! into one `CoarseBolts` ([`crate::survey`]).
 
 use std::time::Duration;
 
@@ -7,11 +8,13 @@ use services::clock::{monotonic_ns, since_ns};
 use services::metrics::SequenceCount;
 use services::process::{BodyError, ProcessContext};
 use services::{EpisodeFollower, LatencyHistogram, topics};
-use shared_types::{DepthFrame, PredicateBelief};
+use shared_types::{CoarseBolts, DepthFrame, PredicateBelief, SurveyRequest};
 
 use crate::depth_stats::{MIN_VALID_FRACTION, belief_without_model};
 use crate::geometry::{FrameError, WristGeometry};
+use crate::global_bolts::GlobalBoltsConfig;
 use crate::neural::{ModelError, NeuralPredicates};
+use crate::survey::Survey;
 
 const WAIT_SLICE: Duration = Duration::from_millis(50);
 
@@ -61,6 +64,74 @@ pub fn belief_for_frame(
     }
 }
 
+/// The global camera's side of the loop: survey requests and the frames they take.
+struct GlobalSide {
+    frames: services::Receiver<DepthFrame>,
+    requests: services::Receiver<SurveyRequest>,
+    answers: services::Sender<CoarseBolts>,
+    survey: Survey,
+    seq: SequenceCount,
+    /// Tick of the newest global frame taken.
+    last_tick: Option<u64>,
+    surveys: u64,
+}
+
+impl GlobalSide {
+    /// Takes every global frame that has arrived. Before each frame the requests are read
+    /// again: a request sent before a frame was rendered is always seen before that frame.
+    fn drain(&mut self) -> Result<(), BodyError> {
+        while self.take_one()? {}
+        Ok(())
+    }
+
+    /// Reads the requests, then takes one global frame if one is there.
+    fn take_one(&mut self) -> Result<bool, BodyError> {
+        while let Some(r) = self.requests.try_recv()? {
+            if let Some(answer) = self.survey.start(&r) {
+                self.answers.send(&answer)?;
+            }
+        }
+        let survey = &mut self.survey;
+        let Some((seq, tick, answer)) = self
+            .frames
+            .try_recv_with(|f| (f.header.seq, f.header.tick, survey.frame(f)))?
+        else {
+            return Ok(false);
+        };
+        self.seq.push(seq);
+        self.last_tick = Some(tick);
+        if let Some(answer) = answer {
+            self.answers.send(&answer)?;
+            self.surveys += 1;
+        }
+        Ok(true)
+    }
+
+    /// During a survey, takes the global frames up to the one of `tick` (the robot side
+    /// sends it with the wrist frame of that tick) before the wrist frame is answered. The
+    /// robot side sends the next frames only after the answer, so no frame of the survey
+    /// can be overwritten in the receiver's buffer, however late this process runs: the
+    /// survey averages the same frames in every run. Waits at most `timeout` (a robot side
+    /// without a global camera), then goes on without it.
+    fn catch_up(&mut self, tick: u64, timeout: Duration) -> Result<(), BodyError> {
+        self.drain()?;
+        if !self.survey.active() {
+            return Ok(());
+        }
+        let deadline = std::time::Instant::now() + timeout;
+        while self.last_tick.is_none_or(|t| t < tick) {
+            if self.take_one()? {
+                continue;
+            }
+            if !self.frames.wait_for_wakeup(deadline)? {
+                tracing::warn!("no global frame of tick {tick}: the survey goes on without it");
+                return Ok(());
+            }
+        }
+        Ok(())
+    }
+}
+
 /// Runs until the episode ends, a stop is requested, or the robot side is lost.
 pub fn run(
     ctx: &mut ProcessContext,
@@ -76,12 +147,20 @@ pub fn run(
     wrist_rx.connect(startup, &ctx.stop)?;
     global_rx.connect(startup, &ctx.stop)?;
     let mut belief_tx = p.sender(&topics::BELIEF)?;
+    let mut global = GlobalSide {
+        frames: global_rx,
+        requests: p.receiver(&topics::SURVEY_REQUEST)?,
+        answers: p.sender(&topics::COARSE_BOLTS)?,
+        survey: Survey::new(GlobalBoltsConfig::default()),
+        seq: SequenceCount::default(),
+        last_tick: None,
+        surveys: 0,
+    };
     let mut follower = EpisodeFollower::new(p, &ctx.stop, peer_timeout, startup)?;
 
     let mut frame_hop = LatencyHistogram::new("frame->perception");
     let mut compute = LatencyHistogram::new("perception compute");
     let mut wrist_frames = 0u64;
-    let mut global = SequenceCount::default();
     let mut low_confidence = 0u64;
     let mut bolt_frames = 0u64;
     let mut obstacle_frames = 0u64;
@@ -93,8 +172,8 @@ pub fn run(
     let result: Result<(), BodyError> = loop {
         // Drained on every pass, also while idle: iceoryx2 completes a subscriber's connection
         // when it polls, so an input that is never polled can miss its first frames.
-        while let Ok(Some(seq)) = global_rx.try_recv_with(|f| f.header.seq) {
-            global.push(seq);
+        if let Err(e) = global.drain() {
+            break Err(e);
         }
         // Analysed in place: a frame is 64 KiB and need not be copied out of shared memory.
         let got = wrist_rx.recv_timeout_with(WAIT_SLICE, |frame| {
@@ -141,6 +220,9 @@ pub fn run(
                     belief_hash.add_f64s(&o.position);
                     belief_hash.add_f64s(&o.half_extent);
                 }
+                if let Err(e) = global.catch_up(belief.header.tick, peer_timeout) {
+                    break Err(e);
+                }
                 if let Err(e) = belief_tx.send(&belief) {
                     break Err(e.into());
                 }
@@ -155,13 +237,14 @@ pub fn run(
     };
 
     // The last global frame may have arrived after the last wrist frame was answered.
-    while let Ok(Some(seq)) = global_rx.try_recv_with(|f| f.header.seq) {
-        global.push(seq);
+    while let Ok(Some(seq)) = global.frames.try_recv_with(|f| f.header.seq) {
+        global.seq.push(seq);
     }
     let r = &mut ctx.report;
     r.count("wrist_frames", wrist_frames);
-    r.count("global_frames", global.received);
-    r.count("global_frames_missed", global.missed);
+    r.count("global_frames", global.seq.received);
+    r.count("global_frames_missed", global.seq.missed);
+    r.count("surveys", global.surveys);
     r.count("beliefs", wrist_frames);
     r.count("low_confidence_frames", low_confidence);
     r.count("bolt_frames", bolt_frames);

@@ -5,7 +5,8 @@
 //! runs the neural predicates `target_aim` and `target_clear`, two small CNNs (tract-onnx;
 //! trained by `perception/training/`) on the same image re-projected around the tool axis
 //! ([`pillars`]). [`frame_loop`] puts both into the
-//! belief of every frame. [`geometric_predicates`] gives the predicates from that geometry
+//! belief of every frame, and answers the planner's surveys ([`survey`]) with the bolts the
+//! global camera shows ([`global_bolts`]). [`geometric_predicates`] gives the predicates from that geometry
 //! instead, the baseline `perception eval` ([`eval`]) scores the nets against.
 
 pub mod bench;
@@ -18,3 +19,4 @@ pub mod geometry;
 pub mod global_bolts;
 pub mod neural;
 pub mod pillars;
+pub mod survey;

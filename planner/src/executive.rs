@@ -14,13 +14,18 @@
 //! retry bounds. A bolt that cannot be taken out (seized, or a primitive failed too often)
 //! is skipped with its reason and the executive goes on with the next; a safety stop ends
 //! the task. It ends `Done` when every bolt is out, `Failed` otherwise.
+//!
+//! A task that asks for a survey (`TaskSpec::survey_frames`) starts with one: Approach to
+//! the survey pose, then Approach there again holding still while perception averages the
+//! global frames ([`shared_types::SurveyRequest`]); the heads it found replace the bolts'
+//! coarse poses ([`crate::survey`]) and the bolt order is planned from there.
 
 use shared_types::primitive_params::{
     ApproachParams, DisassembleParams, InsertParams, MateParams, PushParams,
 };
 use shared_types::{
-    Header, PlanState, PredicateBelief, PrimitiveGoal, PrimitiveKind, PrimitiveOutcome,
-    PrimitiveResult, TaskSpec,
+    CoarseBolts, Header, PlanState, Pose, PredicateBelief, PrimitiveGoal, PrimitiveKind,
+    PrimitiveOutcome, PrimitiveResult, SurveyRequest, TaskSpec,
 };
 
 use crate::ast::Domain;
@@ -69,8 +74,8 @@ pub struct Facts {
 /// One executed primitive, with the belief behind the decision.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Step {
-    /// The bolt it worked on (index into the task's bolts).
-    pub bolt: u32,
+    /// The bolt it worked on (index into the task's bolts); none for the survey's moves.
+    pub bolt: Option<u32>,
     /// The primitive.
     pub primitive: PrimitiveKind,
     /// How it ended.
@@ -97,9 +102,32 @@ pub struct Step {
 pub enum Decision {
     /// Send this goal.
     Dispatch(PrimitiveGoal),
+    /// Send this survey request, then this goal (which holds the arm still for it).
+    Survey(SurveyRequest, PrimitiveGoal),
+    /// Send nothing yet: the answer to survey `.0` comes first
+    /// ([`Executive::on_survey`]).
+    AwaitSurvey(u64),
     /// Nothing more: done or failed.
     Finish(PlanState),
 }
+
+/// Where the executive stands with the survey.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum SurveyPhase {
+    /// None asked for, or it is over.
+    Off,
+    /// Moving to the survey pose.
+    Parking,
+    /// Holding still there while the frames are taken.
+    Surveying,
+    /// Waiting for perception's answer; the hold ended with a result at this tick.
+    Awaiting(u64),
+}
+
+/// Survey ids are goal ids shifted by this, so the two never mix up in a log.
+const SURVEY_ID_BASE: u64 = 1 << 32;
+/// Hover of the tool above the survey pose, m.
+const SURVEY_HOVER_M: f64 = 0.04;
 
 /// How the work on one bolt ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -128,6 +156,8 @@ pub struct Executive {
     steps: Vec<Step>,
     search: SearchConfig,
     method: Method,
+    survey: SurveyPhase,
+    survey_used: Option<crate::survey::SurveyUse>,
 }
 
 fn p_true(softmax: [f32; 2]) -> f64 {
@@ -172,23 +202,19 @@ impl Executive {
 
     /// The same, deciding by `method`.
     pub fn with_method(domain: Domain, task: TaskSpec, method: Method) -> Self {
-        let bolts = task.bolts();
-        let positions: Vec<[f64; 2]> = bolts
-            .iter()
-            .map(|b| [b.position[0], b.position[1]])
-            .collect();
-        // The arm starts above the cover's middle; the planned tour starts there.
-        let n = positions.len().max(1) as f64;
-        let home = positions
-            .iter()
-            .fold([0.0, 0.0], |a, p| [a[0] + p[0] / n, a[1] + p[1] / n]);
-        let todo = match crate::bolt_order::cover_bolt_order(&positions, home) {
-            Ok(order) => order.into_iter().map(|i| i as u32).collect(),
-            Err(e) => {
-                tracing::warn!("no bolt order planned ({e}); taking the bolts as listed");
-                (0..bolts.len() as u32).collect()
-            }
+        let survey = if task.survey_frames > 0 && task.bolt_count > 0 {
+            SurveyPhase::Parking
+        } else {
+            SurveyPhase::Off
         };
+        // Without a survey the arm starts above the cover's middle and the planned tour
+        // starts there; after one it starts at the survey pose (planned again then).
+        let bolts = task.bolts();
+        let n = bolts.len().max(1) as f64;
+        let home = bolts.iter().fold([0.0, 0.0], |a, b| {
+            [a[0] + b.position[0] / n, a[1] + b.position[1] / n]
+        });
+        let todo = bolt_order(&task, home);
         Self {
             domain,
             task,
@@ -205,7 +231,14 @@ impl Executive {
                 ..SearchConfig::default()
             },
             method,
+            survey,
+            survey_used: None,
         }
+    }
+
+    /// What the survey changed, once its answer came.
+    pub fn survey_used(&self) -> Option<&crate::survey::SurveyUse> {
+        self.survey_used.as_ref()
     }
 
     /// The tick of the frame a result at `tick` must be judged on: the last camera tick at or
@@ -325,7 +358,7 @@ impl Executive {
             && self.steps.last().is_some_and(|s| {
                 s.primitive == PrimitiveKind::Mate
                     && s.outcome == PrimitiveOutcome::Succeeded
-                    && self.todo.front() == Some(&s.bolt)
+                    && s.bolt == self.todo.front().copied()
             })
         {
             let n = &mut self.failures[PrimitiveKind::Mate.to_raw() as usize % 5];
@@ -341,7 +374,7 @@ impl Executive {
         }
         let goal = self.goal(kind, answering + 1);
         let step = Step {
-            bolt: goal.bolt_index,
+            bolt: Some(goal.bolt_index),
             primitive: kind,
             outcome: PrimitiveOutcome::Timeout,
             belief_tick: belief.header.tick,
@@ -388,12 +421,143 @@ impl Executive {
         }
     }
 
+    /// A goal of the survey: Approach to the survey pose, holding it `dwell_s`.
+    fn survey_goal(&mut self, belief: &PredicateBelief, start_tick: u64, dwell_s: f64) -> Decision {
+        let goal = PrimitiveGoal {
+            header: Header {
+                tick: start_tick,
+                ..Header::default()
+            },
+            goal_id: self.next_goal,
+            target: Pose {
+                position: self.task.survey_pose.position,
+                ..Pose::IDENTITY
+            },
+            params: ApproachParams {
+                hover_m: SURVEY_HOVER_M,
+                dwell_s,
+                ..ApproachParams::default()
+            }
+            .encode(),
+            timeout_ms: GOAL_TIMEOUT_MS + (dwell_s * 1e3).ceil() as u64,
+            kind: PrimitiveKind::Approach.to_raw(),
+            bolt_index: u32::MAX,
+        };
+        self.next_goal += 1;
+        let plan = if dwell_s > 0.0 {
+            format!("(survey {} frames)", self.task.survey_frames)
+        } else {
+            "(park for the survey)".to_owned()
+        };
+        let step = Step {
+            bolt: None,
+            primitive: PrimitiveKind::Approach,
+            outcome: PrimitiveOutcome::Timeout,
+            belief_tick: belief.header.tick,
+            p_aim: p_true(belief.target_aim),
+            p_clear: p_true(belief.target_clear),
+            plan,
+            plan_probability: 1.0,
+            ticks: 0,
+            max_spindle_torque_nm: 0.0,
+        };
+        self.pending = Some((goal, step));
+        Decision::Dispatch(goal)
+    }
+
     /// The first decision, from the first belief.
     pub fn start(&mut self, belief: &PredicateBelief) -> Result<Decision> {
         if self.todo.is_empty() {
             return Ok(Decision::Finish(PlanState::Failed));
         }
+        if self.survey == SurveyPhase::Parking {
+            return Ok(self.survey_goal(belief, belief.header.tick + 1, 0.0));
+        }
         self.plan(belief, belief.header.tick)
+    }
+
+    /// The survey's result: park reached (ask for the frames), frames taken (await the
+    /// answer), or a failure (go on without the survey).
+    fn on_survey_step(
+        &mut self,
+        outcome: PrimitiveOutcome,
+        result: &PrimitiveResult,
+        belief: &PredicateBelief,
+    ) -> Result<Decision> {
+        if outcome != PrimitiveOutcome::Succeeded {
+            tracing::warn!(
+                ?outcome,
+                "survey move failed; the coarse poses are used as given"
+            );
+            self.survey = SurveyPhase::Off;
+            return self.plan(belief, result.header.tick);
+        }
+        if self.survey == SurveyPhase::Parking {
+            self.survey = SurveyPhase::Surveying;
+            let period = u64::from(self.task.camera_period_ticks.max(1));
+            let frames = u64::from(self.task.survey_frames);
+            // Every frame asked for is taken before the hold ends: one period spare.
+            let dwell_s = ((frames + 1) * period) as f64 * 1e-3;
+            let start = result.header.tick + 1;
+            let id = SURVEY_ID_BASE + self.next_goal;
+            let request = SurveyRequest {
+                header: Header {
+                    tick: start,
+                    ..Header::default()
+                },
+                survey_id: id,
+                frames: self.task.survey_frames,
+                reserved: 0,
+            };
+            return Ok(match self.survey_goal(belief, start, dwell_s) {
+                Decision::Dispatch(goal) => Decision::Survey(request, goal),
+                other => other,
+            });
+        }
+        self.survey = SurveyPhase::Awaiting(result.header.tick);
+        Ok(Decision::AwaitSurvey(self.survey_id()))
+    }
+
+    /// The id of the survey under way (the hold's goal id, shifted).
+    fn survey_id(&self) -> u64 {
+        SURVEY_ID_BASE + self.next_goal - 1
+    }
+
+    /// Whether the executive waits for the answer to a survey, and which.
+    pub fn awaiting_survey(&self) -> Option<u64> {
+        matches!(self.survey, SurveyPhase::Awaiting(_)).then(|| self.survey_id())
+    }
+
+    /// The survey's answer: the bolts take the heads it found, the bolt order is planned
+    /// anew from the survey pose, and the first bolt's plan follows (its goal starts the
+    /// tick after the result that ended the hold). An answer to another survey is ignored
+    /// (`None`).
+    pub fn on_survey(
+        &mut self,
+        answer: &CoarseBolts,
+        belief: &PredicateBelief,
+    ) -> Result<Option<Decision>> {
+        let SurveyPhase::Awaiting(answering) = self.survey else {
+            return Ok(None);
+        };
+        if answer.survey_id != self.survey_id() {
+            return Ok(None);
+        }
+        self.survey = SurveyPhase::Off;
+        let used = crate::survey::refine(&mut self.task, answer);
+        tracing::info!(
+            status = ?used.status,
+            frames = answer.frames,
+            refined = used.refined.len(),
+            obstructed = ?used.obstructed,
+            unseen = ?used.unseen,
+            unmatched_heads = used.unmatched_heads,
+            "survey answered"
+        );
+        let p = self.task.survey_pose.position;
+        self.todo = bolt_order(&self.task, [p[0], p[1]]);
+        self.survey_used = Some(used);
+        self.plan(belief, answering).map(Some)
     }
 
     /// The next decision after `result`, with the newest `belief`. A result for a goal
@@ -422,6 +586,9 @@ impl Executive {
             "step"
         );
         self.steps.push(step);
+        if matches!(self.survey, SurveyPhase::Parking | SurveyPhase::Surveying) {
+            return self.on_survey_step(outcome, result, belief).map(Some);
+        }
         let kind = goal.kind().unwrap_or(PrimitiveKind::Approach);
         let f = &mut self.facts;
         if outcome == PrimitiveOutcome::Succeeded {
@@ -476,6 +643,22 @@ impl Executive {
     }
 }
 
+/// The order in which to take the bolts of `task`, a tour from `home` (x-y, m).
+fn bolt_order(task: &TaskSpec, home: [f64; 2]) -> std::collections::VecDeque<u32> {
+    let positions: Vec<[f64; 2]> = task
+        .bolts()
+        .iter()
+        .map(|b| [b.position[0], b.position[1]])
+        .collect();
+    match crate::bolt_order::cover_bolt_order(&positions, home) {
+        Ok(order) => order.into_iter().map(|i| i as u32).collect(),
+        Err(e) => {
+            tracing::warn!("no bolt order planned ({e}); taking the bolts as listed");
+            (0..positions.len() as u32).collect()
+        }
+    }
+}
+
 /// How long the executive waits for a result between checks for beliefs and the episode's
 /// end: short, because in lock-step the simulator holds time until the answer.
 const POLL: std::time::Duration = std::time::Duration::from_millis(1);
@@ -496,6 +679,8 @@ pub fn run(
     let belief_rx = p.receiver(&topics::BELIEF)?;
     let task_rx = p.receiver(&topics::TASK)?;
     let result_rx = p.receiver(&topics::PRIMITIVE_RESULT)?;
+    let bolts_rx = p.receiver(&topics::COARSE_BOLTS)?;
+    let mut survey_tx = p.sender(&topics::SURVEY_REQUEST)?;
     // Inputs connected before outputs exist: the robot side starts when it sees our outputs.
     belief_rx.connect(startup, &ctx.stop)?;
     let mut status_tx = p.sender(&topics::PLANNER_STATUS)?;
@@ -509,6 +694,7 @@ pub fn run(
     let mut finished: Option<PlanState> = None;
     let mut started = false;
     let mut waiting: Option<PrimitiveResult> = None;
+    let mut survey_answer: Option<shared_types::CoarseBolts> = None;
 
     let result: std::result::Result<(), services::process::BodyError> = loop {
         let mut heard = false;
@@ -522,12 +708,24 @@ pub fn run(
         {
             exec = Some(Executive::with_method(domain.clone(), task, method));
         }
+        // Kept until the executive asks: the answer can come before the hold's result.
+        while let Some(a) = bolts_rx.try_recv()? {
+            heard = true;
+            survey_answer = Some(a);
+        }
         let mut decision = None;
         if let (Some(e), Some(belief)) = (exec.as_mut(), log.latest) {
             let t0 = services::clock::monotonic_ns();
             if !started {
                 started = true;
                 decision = Some(e.start(&belief)?);
+            } else if e.awaiting_survey().is_some() {
+                // The sim holds time until we answer: the belief is that of the hold's end.
+                if let Some(a) = survey_answer.take() {
+                    decision = e.on_survey(&a, &belief)?;
+                } else {
+                    std::thread::sleep(POLL);
+                }
             } else if waiting.is_none()
                 && let Some(r) = result_rx.recv_timeout(POLL)?
             {
@@ -551,6 +749,12 @@ pub fn run(
         }
         match decision {
             Some(Decision::Dispatch(goal)) => goal_tx.send(&goal)?,
+            // The request goes first: perception reads it before any frame of the hold.
+            Some(Decision::Survey(request, goal)) => {
+                survey_tx.send(&request)?;
+                goal_tx.send(&goal)?;
+            }
+            Some(Decision::AwaitSurvey(id)) => tracing::debug!(survey = id, "awaiting the survey"),
             Some(Decision::Finish(state)) => {
                 let steps = exec.as_ref().map_or(0, |e| e.steps().len() as u32);
                 status_tx.send(&shared_types::PlannerStatus {
@@ -588,6 +792,12 @@ pub fn run(
         let removed = e.bolts_done().iter().filter(|b| b.removed).count() as u64;
         r.count("bolts_removed", removed);
         r.count("bolts_given_up", e.bolts_done().len() as u64 - removed);
+        if let Some(u) = e.survey_used() {
+            r.count("survey_bolts_refined", u.refined.len() as u64);
+            r.count("survey_bolts_obstructed", u.obstructed.len() as u64);
+            r.count("survey_bolts_unseen", u.unseen.len() as u64);
+            r.count("survey_heads_unmatched", u.unmatched_heads as u64);
+        }
         r.records = e
             .steps()
             .iter()

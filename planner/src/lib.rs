@@ -29,6 +29,7 @@ pub mod relevance;
 pub mod search;
 pub mod sexpr;
 pub mod state;
+pub mod survey;
 pub mod task;
 
 pub use error::{Error, Loc, Result};

@@ -19,12 +19,13 @@ fn task() -> TaskSpec {
     TaskSpec {
         header: Header::default(),
         bolts,
+        survey_pose: Pose::IDENTITY,
         pitch_m: 1.25e-3,
         thread_length_m: 0.01,
         bolt_count: 1,
         target_bolt: 0,
         camera_period_ticks: 33,
-        reserved: 0,
+        survey_frames: 0,
     }
 }
 
@@ -74,6 +75,7 @@ fn run_all_succeeding(
                 assert_eq!(state, PlanState::Done);
                 return done;
             }
+            other => panic!("no survey was asked for: {other:?}"),
         };
         let kind = g.kind().unwrap();
         done.push(kind);
@@ -188,6 +190,7 @@ fn a_failing_insert_is_replanned_then_given_up_after_the_retry_bound() {
                 assert_eq!(state, PlanState::Failed);
                 break;
             }
+            other => panic!("no survey was asked for: {other:?}"),
         }
     }
     assert_eq!(failures, MAX_FAILURES_PER_PRIMITIVE);
@@ -353,6 +356,7 @@ fn a_cover_is_taken_bolt_by_bolt_in_the_planned_order_and_a_seized_bolt_is_skipp
         let g = match d {
             Decision::Dispatch(g) => g,
             Decision::Finish(state) => break state,
+            other => panic!("no survey was asked for: {other:?}"),
         };
         let kind = g.kind().unwrap();
         worked.push((g.bolt_index, kind));
@@ -378,7 +382,7 @@ fn a_cover_is_taken_bolt_by_bolt_in_the_planned_order_and_a_seized_bolt_is_skipp
     let skipped = done.iter().find(|b| !b.removed).unwrap();
     assert_eq!(skipped.bolt, seized);
     assert_eq!(skipped.reason, Some(PrimitiveOutcome::Seized));
-    assert!(e.steps().iter().all(|s| s.bolt < 4));
+    assert!(e.steps().iter().all(|s| s.bolt.is_some_and(|b| b < 4)));
 }
 
 #[test]
@@ -429,6 +433,7 @@ fn mates_that_perception_never_confirms_are_bounded_too() {
                 g = next;
             }
             Decision::Finish(state) => break state,
+            other => panic!("no survey was asked for: {other:?}"),
         }
     };
     assert_eq!(state, PlanState::Failed);
@@ -437,4 +442,110 @@ fn mates_that_perception_never_confirms_are_bounded_too() {
         e.bolts_done()[0].reason,
         Some(PrimitiveOutcome::ResidualTooLarge)
     );
+}
+
+/// A task of three bolts that asks for a survey from a pose off the cover.
+fn surveyed_task() -> TaskSpec {
+    let mut t = task();
+    for (b, p) in t
+        .bolts
+        .iter_mut()
+        .zip([[0.40, 0.10, 0.1], [0.40, -0.10, 0.1], [0.60, 0.0, 0.1]])
+    {
+        b.position = p;
+    }
+    t.bolt_count = 3;
+    t.survey_pose.position = [0.22, 0.35, 0.1];
+    t.survey_frames = 240;
+    t
+}
+
+fn at_tick(g: &PrimitiveGoal, outcome: PrimitiveOutcome, tick: u64) -> PrimitiveResult {
+    let mut r = result(g, outcome);
+    r.header.tick = tick;
+    r
+}
+
+#[test]
+fn a_survey_parks_holds_for_the_frames_and_moves_the_bolts_onto_the_heads_found() {
+    use shared_types::primitive_params::ApproachParams;
+    use shared_types::{CoarseBolts, SurveyBolt, SurveyStatus};
+    let domain = parse_domain_file(&domains().join("bolt.pddl").to_string_lossy()).unwrap();
+    let task = surveyed_task();
+    let mut e = Executive::new(domain, task);
+    let b = belief(0, 0.5, 0.5);
+    // Park: an Approach to the survey pose, no bolt, no hold.
+    let park = goal(e.start(&b).unwrap());
+    assert_eq!(park.kind().unwrap(), PrimitiveKind::Approach);
+    assert_eq!(park.target.position, task.survey_pose.position);
+    assert_eq!(ApproachParams::decode(&park.params).unwrap().dwell_s, 0.0);
+    // Parked at tick 3000: the request names the next tick and the frames, and the hold
+    // (sent after it) lasts one camera period longer than the frames take.
+    let d = e
+        .on_result(&at_tick(&park, PrimitiveOutcome::Succeeded, 3000), &b)
+        .unwrap();
+    let Some(Decision::Survey(request, hold)) = d else {
+        panic!("expected a survey, got {d:?}");
+    };
+    assert_eq!(request.header.tick, 3001);
+    assert_eq!(request.frames, 240);
+    assert_eq!(hold.header.tick, 3001);
+    assert_eq!(hold.target.position, task.survey_pose.position);
+    let dwell = ApproachParams::decode(&hold.params).unwrap().dwell_s;
+    assert!((dwell - 241.0 * 33e-3).abs() < 1e-9, "{dwell}");
+    assert!(hold.timeout_ms > (dwell * 1e3) as u64);
+    // The hold ended: nothing is sent until the answer comes.
+    let d = e
+        .on_result(&at_tick(&hold, PrimitiveOutcome::Succeeded, 11_000), &b)
+        .unwrap();
+    assert_eq!(d, Some(Decision::AwaitSurvey(request.survey_id)));
+    assert_eq!(e.awaiting_survey(), Some(request.survey_id));
+    // An answer to another survey is not this one's.
+    let mut answer = CoarseBolts::empty(request.survey_id + 1);
+    assert_eq!(e.on_survey(&answer, &b).unwrap(), None);
+    // Heads 3 mm off bolts 0 and 2; bolt 1 not seen.
+    answer.survey_id = request.survey_id;
+    answer.status = SurveyStatus::Done.to_raw();
+    answer.frames = 240;
+    for (slot, p) in answer
+        .bolts
+        .iter_mut()
+        .zip([[0.403, 0.10, 0.101], [0.60, 0.003, 0.099]])
+    {
+        *slot = SurveyBolt {
+            position: p,
+            covariance: [[1e-6, 0.0, 0.0], [0.0, 1e-6, 0.0], [0.0, 0.0, 1e-6]],
+        };
+        answer.bolt_count += 1;
+    }
+    let first = goal(e.on_survey(&answer, &b).unwrap().expect("a decision"));
+    // The tour starts at the survey pose: bolt 0 is nearest; its goal starts after the hold.
+    assert_eq!(first.bolt_index, 0);
+    assert_eq!(first.target.position, [0.403, 0.10, 0.101]);
+    assert_eq!(first.header.tick, 11_001);
+    let used = e.survey_used().expect("the survey was used");
+    assert_eq!(used.refined.len(), 2);
+    assert_eq!(used.unseen, [1]);
+    // The survey's moves are steps without a bolt.
+    assert_eq!(e.steps().len(), 2);
+    assert!(e.steps().iter().all(|s| s.bolt.is_none()));
+    assert_eq!(e.bolts_to_do().collect::<Vec<_>>(), [0, 1, 2]);
+}
+
+#[test]
+fn a_failed_survey_move_leaves_the_coarse_poses() {
+    let domain = parse_domain_file(&domains().join("bolt.pddl").to_string_lossy()).unwrap();
+    let task = surveyed_task();
+    let mut e = Executive::new(domain, task);
+    let b = belief(0, 0.5, 0.5);
+    let park = goal(e.start(&b).unwrap());
+    let next = goal(
+        e.on_result(&at_tick(&park, PrimitiveOutcome::Timeout, 20_000), &b)
+            .unwrap()
+            .expect("a decision"),
+    );
+    assert_eq!(e.awaiting_survey(), None);
+    assert!(e.survey_used().is_none());
+    assert!(next.bolt_index < 3);
+    assert_eq!(next.target, task.bolts[next.bolt_index as usize]);
 }

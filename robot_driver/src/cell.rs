@@ -132,6 +132,14 @@ pub struct TaskSpecFile {
     pub pitch_m: f64,
     /// Engaged thread length, m.
     pub thread_length_m: f64,
+    /// Global frames to average in a survey of the cover before the first bolt (0: none;
+    /// the bolts' poses are used as given).
+    #[serde(default)]
+    pub survey_frames: u32,
+    /// Where the tool waits during the survey, base frame, m (a point the tool hovers above,
+    /// pointing down, with the arm and tool out of the global camera's view of the cover).
+    #[serde(default)]
+    pub survey_position_m: [f64; 3],
 }
 
 /// `[episode]`.

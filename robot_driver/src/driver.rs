@@ -110,12 +110,16 @@ impl RobotHardware for ModelDriver {
         let mut task = TaskSpec {
             header: Header::default(),
             bolts: [Pose::IDENTITY; TASK_MAX_BOLTS],
+            survey_pose: Pose {
+                position: t.survey_position_m,
+                rotation: [1.0, 0.0, 0.0, 0.0],
+            },
             pitch_m: t.pitch_m,
             thread_length_m: t.thread_length_m,
             bolt_count: 0,
             target_bolt: t.target_bolt,
             camera_period_ticks: self.cell.camera_period_ticks() as u32,
-            reserved: 0,
+            survey_frames: t.survey_frames,
         };
         for (slot, p) in task.bolts.iter_mut().zip(&t.bolts) {
             *slot = Pose {

@@ -29,8 +29,9 @@ use std::path::{Path, PathBuf};
 use bytemuck::Pod;
 use serde::{Deserialize, Serialize};
 use shared_types::{
-    DEPTH_MAX_PIXELS, DepthFrame, GroundTruthSample, JointCommand, PlannerStatus, PredicateBelief,
-    PrimitiveFeedback, PrimitiveGoal, PrimitiveResult, RobotState, SimControl, TaskSpec,
+    CoarseBolts, DEPTH_MAX_PIXELS, DepthFrame, GroundTruthSample, JointCommand, PlannerStatus,
+    PredicateBelief, PrimitiveFeedback, PrimitiveGoal, PrimitiveResult, RobotState, SimControl,
+    SurveyRequest, TaskSpec,
 };
 
 use crate::bus::TypeInfo;
@@ -54,8 +55,11 @@ macro_rules! recorded_topics {
         }
 
         impl RecordedTopic {
+            /// How many topics there are.
+            pub const COUNT: usize = [$(RecordedTopic::$variant,)+].len();
+
             /// Every topic, in id order.
-            pub const ALL: [RecordedTopic; 12] = [$(RecordedTopic::$variant,)+];
+            pub const ALL: [RecordedTopic; Self::COUNT] = [$(RecordedTopic::$variant,)+];
 
             /// The id a record carries.
             pub const fn id(self) -> u8 {
@@ -124,6 +128,10 @@ recorded_topics! {
     Control = 10, topics::SIM_CONTROL, SimControl, false;
     /// `truth/state`.
     Truth = 11, topics::TRUTH_STATE, GroundTruthSample, false;
+    /// `perception/survey`.
+    Survey = 12, topics::SURVEY_REQUEST, SurveyRequest, true;
+    /// `perception/bolts`.
+    Bolts = 13, topics::COARSE_BOLTS, CoarseBolts, true;
 }
 
 /// One topic of the header's table.
@@ -395,7 +403,7 @@ pub struct Recording {
     /// Its header.
     pub header: RecordingHeader,
     data: Vec<u8>,
-    index: [Vec<Range<usize>>; 12],
+    index: [Vec<Range<usize>>; RecordedTopic::COUNT],
 }
 
 impl Recording {
@@ -493,8 +501,8 @@ fn index_records(
     path: &Path,
     data: &[u8],
     mut at: usize,
-) -> Result<[Vec<Range<usize>>; 12], RecordingError> {
-    let mut index: [Vec<Range<usize>>; 12] = Default::default();
+) -> Result<[Vec<Range<usize>>; RecordedTopic::COUNT], RecordingError> {
+    let mut index: [Vec<Range<usize>>; RecordedTopic::COUNT] = Default::default();
     let malformed = |offset: usize, what: String| RecordingError::Malformed {
         file: path.to_owned(),
         offset,

@@ -7,8 +7,9 @@
 use core::marker::PhantomData;
 
 use shared_types::{
-    DepthFrame, GroundTruthSample, JointCommand, PlannerStatus, PredicateBelief, PrimitiveFeedback,
-    PrimitiveGoal, PrimitiveResult, RobotState, SimControl, TaskSpec,
+    CoarseBolts, DepthFrame, GroundTruthSample, JointCommand, PlannerStatus, PredicateBelief,
+    PrimitiveFeedback, PrimitiveGoal, PrimitiveResult, RobotState, SimControl, SurveyRequest,
+    TaskSpec,
 };
 
 /// A named, typed topic with its quality of service.
@@ -59,6 +60,10 @@ pub const CAMERA_WRIST: Topic<DepthFrame> = Topic::new("camera/wrist", 2).with_h
 pub const CAMERA_GLOBAL: Topic<DepthFrame> = Topic::new("camera/global", 2).with_history(1);
 /// Perception's belief, one per camera tick.
 pub const BELIEF: Topic<PredicateBelief> = Topic::new("perception/belief", 16);
+/// Survey requests, planner to perception: average these global frames.
+pub const SURVEY_REQUEST: Topic<SurveyRequest> = Topic::new("perception/survey", 4);
+/// Survey answers, perception to planner: the bolt heads the averaged frames show.
+pub const COARSE_BOLTS: Topic<CoarseBolts> = Topic::new("perception/bolts", 4);
 /// Primitive goals, planner to controller.
 pub const PRIMITIVE_GOAL: Topic<PrimitiveGoal> = Topic::new("primitive/goal", 4);
 /// Primitive progress, controller to planner.

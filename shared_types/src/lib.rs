@@ -23,6 +23,7 @@ mod header;
 mod primitive;
 pub mod primitive_params;
 mod robot;
+mod survey;
 mod task;
 mod truth;
 
@@ -37,6 +38,10 @@ pub use primitive::{
     PrimitiveFeedback, PrimitiveGoal, PrimitiveKind, PrimitiveOutcome, PrimitiveResult,
 };
 pub use robot::{JointCommand, NUM_JOINTS, RobotState, SpindleMode, robot_status};
+pub use survey::{
+    CoarseBolts, SURVEY_MAX_BOLTS, SURVEY_MAX_UNKNOWN, SurveyBolt, SurveyObject, SurveyRequest,
+    SurveyStatus,
+};
 pub use task::{PlanState, PlannerStatus, TASK_MAX_BOLTS, TaskSpec};
 pub use truth::{BoltState, GroundTruthSample, TRUTH_MAX_BOLTS, TRUTH_MAX_OBSTACLES};
 

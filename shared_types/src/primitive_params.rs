@@ -54,6 +54,9 @@ pub struct ApproachParams {
     pub hover_m: f64,
     /// Position error at which the pose counts as reached, m.
     pub tolerance_m: f64,
+    /// Time to hold the reached pose before reporting success, s: the arm waits there,
+    /// still, while the global camera surveys the cover.
+    pub dwell_s: f64,
 }
 
 impl Default for ApproachParams {
@@ -61,6 +64,7 @@ impl Default for ApproachParams {
         Self {
             hover_m: 0.04,
             tolerance_m: 0.001,
+            dwell_s: 0.0,
         }
     }
 }
@@ -68,7 +72,16 @@ impl Default for ApproachParams {
 impl ApproachParams {
     /// Into goal slots.
     pub fn encode(&self) -> [f64; 8] {
-        [self.hover_m, self.tolerance_m, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+        [
+            self.hover_m,
+            self.tolerance_m,
+            self.dwell_s,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+        ]
     }
 
     /// From goal slots, checked.
@@ -77,6 +90,7 @@ impl ApproachParams {
         Ok(Self {
             hover_m: read(p, P, "hover_m", 0, 0.005, 0.5)?,
             tolerance_m: read(p, P, "tolerance_m", 1, 1e-5, 0.01)?,
+            dwell_s: read(p, P, "dwell_s", 2, 0.0, 60.0)?,
         })
     }
 }

@@ -17,13 +17,17 @@ pub const TASK_MAX_BOLTS: usize = 16;
 /// The disassembly task.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable)]
-#[type_name("disasm/TaskSpec/v1")]
+#[type_name("disasm/TaskSpec/v2")]
 pub struct TaskSpec {
     /// Sequence number, tick at which the task holds, publish time.
     pub header: Header,
     /// Coarse bolt poses (head-top centre, z along the bolt axis out of the hole), base
     /// frame; the first `bolt_count` are valid. Coarse: off by the scenario's error.
     pub bolts: [Pose; TASK_MAX_BOLTS],
+    /// Where the tool waits during a survey, base frame (head-top convention: the tool
+    /// hovers above it along its z): a pose from which neither the arm nor the tool hides
+    /// the cover from the global camera. Meaningless when `survey_frames` is 0.
+    pub survey_pose: Pose,
     /// Thread pitch, m per revolution.
     pub pitch_m: f64,
     /// Engaged thread length, m.
@@ -35,8 +39,10 @@ pub struct TaskSpec {
     /// Ticks between camera frames (33 at 30 Hz): a result at tick k is judged on the belief
     /// about the last frame at or before k.
     pub camera_period_ticks: u32,
-    /// Reserved, zero.
-    pub reserved: u32,
+    /// Global frames the planner has perception average, the arm parked at `survey_pose`,
+    /// to find the bolts before the first one is taken out (0: no survey; the coarse poses
+    /// are used as given).
+    pub survey_frames: u32,
 }
 
 impl TaskSpec {
@@ -80,5 +86,5 @@ impl PlannerStatus {
 
 impl_message!(TaskSpec, PlannerStatus);
 
-const _: () = assert!(core::mem::size_of::<TaskSpec>() == 24 + 56 * TASK_MAX_BOLTS + 16 + 16);
+const _: () = assert!(core::mem::size_of::<TaskSpec>() == 24 + 56 * TASK_MAX_BOLTS + 56 + 16 + 16);
 const _: () = assert!(core::mem::size_of::<PlannerStatus>() == 24 + 8);

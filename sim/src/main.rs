@@ -324,7 +324,8 @@ fn run_replay(cli: &RunArgs, path: &std::path::Path) -> ExitCode {
         r.count("replay_ticks_played", playback.ticks_played() as u64);
         r.count("replay_topics_diverged", diverged as u64);
         if let Some(truth) = playback.last_truth() {
-            r.count("bolts_out", u64::from(truth.bolts_out));
+            // A bit per bolt: the count is the bits set.
+            r.count("bolts_out", u64::from(truth.bolts_out.count_ones()));
         }
         r.count("sim_time_ms", playback.ticks_played() as u64);
         r.records = topics

@@ -14,8 +14,9 @@ use services::recording::{
     BusTap, Divergence, RecordedTopic, Recording, TopicReplay, first_difference,
 };
 use shared_types::{
-    CameraId, DepthFrame, GroundTruthSample, JointCommand, PlannerStatus, PredicateBelief,
-    PrimitiveFeedback, PrimitiveGoal, PrimitiveResult, RobotState, TaskSpec,
+    CameraId, CoarseBolts, DepthFrame, GroundTruthSample, JointCommand, PlannerStatus,
+    PredicateBelief, PrimitiveFeedback, PrimitiveGoal, PrimitiveResult, RobotState, SurveyRequest,
+    TaskSpec,
 };
 
 use crate::server::Plant;
@@ -118,9 +119,9 @@ impl Plant for Playback<'_> {
 /// Compares what the set sends with the recording, topic by topic.
 pub struct ReplayCheck<'a> {
     rec: &'a Recording,
-    seen: [usize; 12],
-    identical: [usize; 12],
-    divergence: [Option<Divergence>; 12],
+    seen: [usize; RecordedTopic::COUNT],
+    identical: [usize; RecordedTopic::COUNT],
+    divergence: [Option<Divergence>; RecordedTopic::COUNT],
 }
 
 impl<'a> ReplayCheck<'a> {
@@ -128,8 +129,8 @@ impl<'a> ReplayCheck<'a> {
     pub fn new(rec: &'a Recording) -> Self {
         Self {
             rec,
-            seen: [0; 12],
-            identical: [0; 12],
+            seen: [0; RecordedTopic::COUNT],
+            identical: [0; RecordedTopic::COUNT],
             divergence: Default::default(),
         }
     }
@@ -232,6 +233,8 @@ fn describe(topic: RecordedTopic, payload: &[u8]) -> String {
         RecordedTopic::Feedback => read::<PrimitiveFeedback>(payload),
         RecordedTopic::Result => read::<PrimitiveResult>(payload),
         RecordedTopic::Status => read::<PlannerStatus>(payload),
+        RecordedTopic::Survey => read::<SurveyRequest>(payload),
+        RecordedTopic::Bolts => read::<CoarseBolts>(payload),
         _ => format!("({} bytes)", payload.len()),
     }
 }
@@ -261,6 +264,9 @@ fn field_at(topic: RecordedTopic, byte: usize) -> String {
         RecordedTopic::Result => fields!(PrimitiveResult: header, goal_id, ticks_taken,
             max_spindle_torque, kind, outcome),
         RecordedTopic::Status => fields!(PlannerStatus: header, steps, state),
+        RecordedTopic::Survey => fields!(SurveyRequest: header, survey_id, frames, reserved),
+        RecordedTopic::Bolts => fields!(CoarseBolts: header, survey_id, first_tick, frames,
+            status, bolt_count, object_count, cover_normal, cover_point, bolts, objects),
         _ => vec![("header", 0)],
     };
     if byte < 24 {

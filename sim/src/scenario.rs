@@ -159,6 +159,17 @@ pub struct CoarsePoseSpec {
     pub sigma_m: f64,
 }
 
+/// `[survey]`: before the first bolt, the planner parks the tool out of the global camera's
+/// view of the cover and has perception average `frames` global frames to find the bolts.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SurveySpec {
+    /// Global frames to average (0: no survey; the coarse poses are used as given).
+    pub frames: u32,
+    /// The point the tool hovers above, pointing down, while the frames are taken, world, m.
+    pub tool_position_m: [f64; 3],
+}
+
 /// `[cameras]`.
 #[derive(Debug, Clone, PartialEq, serde::Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -202,6 +213,9 @@ pub struct Scenario {
     /// The coarse pose handed to the planner.
     #[serde(default)]
     pub coarse_pose: CoarsePoseSpec,
+    /// The global camera's survey of the cover.
+    #[serde(default)]
+    pub survey: SurveySpec,
     /// Obstacles around the target bolt.
     #[serde(default)]
     pub obstacles: Vec<ObstacleSpec>,
@@ -460,6 +474,22 @@ impl Scenario {
             ));
         }
         non_negative("coarse_pose", "sigma_m", self.coarse_pose.sigma_m)?;
+        if self.survey.frames > 0 {
+            if !self.cameras.enabled {
+                return Err(bad(
+                    "survey",
+                    "frames",
+                    "a survey needs the cameras ([cameras] enabled = true)".into(),
+                ));
+            }
+            if let Some(v) = self.survey.tool_position_m.iter().find(|v| !v.is_finite()) {
+                return Err(bad(
+                    "survey",
+                    "tool_position_m",
+                    format!("{v} is not a position"),
+                ));
+            }
+        }
         for (i, o) in self.obstacles.iter().enumerate() {
             o.validate()
                 .and_then(|()| match o.near_bolt {

@@ -27,8 +27,9 @@ use services::process::{BodyError, ProcessContext};
 use services::recording::{BusTap, RecordWriter, RecordedTopic, frame_bytes, message_bytes};
 use services::{LatencyHistogram, OpenError, ProcessReport, Receiver, Sender, topics};
 use shared_types::{
-    CameraId, DepthFrame, GroundTruthSample, JointCommand, PlanState, PlannerStatus,
-    PrimitiveFeedback, PrimitiveGoal, PrimitiveResult, RobotState, SimControlKind, TaskSpec,
+    CameraId, CoarseBolts, DepthFrame, GroundTruthSample, JointCommand, PlanState, PlannerStatus,
+    PrimitiveFeedback, PrimitiveGoal, PrimitiveResult, RobotState, SimControlKind, SurveyRequest,
+    TaskSpec,
 };
 
 use crate::world::World;
@@ -45,6 +46,10 @@ pub struct SimPorts {
     pub feedback_rx: Receiver<PrimitiveFeedback>,
     /// `planner/status`, the planner's last answer.
     pub status_rx: Receiver<PlannerStatus>,
+    /// `perception/survey`, the planner's survey requests (recorded, not waited for).
+    pub survey_rx: Receiver<SurveyRequest>,
+    /// `perception/bolts`, perception's survey answers (recorded, not waited for).
+    pub bolts_rx: Receiver<CoarseBolts>,
 }
 
 impl SimPorts {
@@ -57,6 +62,8 @@ impl SimPorts {
             result_rx: p.receiver(&topics::PRIMITIVE_RESULT)?,
             feedback_rx: p.receiver(&topics::PRIMITIVE_FEEDBACK)?,
             status_rx: p.receiver(&topics::PLANNER_STATUS)?,
+            survey_rx: p.receiver(&topics::SURVEY_REQUEST)?,
+            bolts_rx: p.receiver(&topics::COARSE_BOLTS)?,
         })
     }
 }
@@ -168,6 +175,8 @@ pub fn run_lockstep<P: Plant, T: BusTap>(
         result_rx,
         feedback_rx,
         status_rx,
+        survey_rx,
+        bolts_rx,
     } = &mut ports;
     // The planner owes an answer after the first belief, and after every result.
     let mut owed = wants("planner");
@@ -240,6 +249,13 @@ pub fn run_lockstep<P: Plant, T: BusTap>(
                 beliefs += 1;
             }
             if wants("planner") {
+                // The survey's messages are only recorded: the planner waits for the answer.
+                while let Some(m) = survey_rx.try_recv()? {
+                    tap.tap(RecordedTopic::Survey, message_bytes(&m));
+                }
+                while let Some(m) = bolts_rx.try_recv()? {
+                    tap.tap(RecordedTopic::Bolts, message_bytes(&m));
+                }
                 // Results go out before the command of their tick: all of tick k are here.
                 while let Some(r) = result_rx.try_recv()? {
                     tap.tap(RecordedTopic::Result, message_bytes(&r));
@@ -277,6 +293,12 @@ pub fn run_lockstep<P: Plant, T: BusTap>(
     })();
     if let Some(state) = finished {
         tracing::info!(?state, ticks, "the planner finished the episode");
+    }
+    while let Ok(Some(m)) = survey_rx.try_recv() {
+        tap.tap(RecordedTopic::Survey, message_bytes(&m));
+    }
+    while let Ok(Some(m)) = bolts_rx.try_recv() {
+        tap.tap(RecordedTopic::Bolts, message_bytes(&m));
     }
 
     let end = if result.is_err() {

@@ -398,12 +398,15 @@ impl World {
         let mut task = TaskSpec {
             header: shared_types::Header::default(),
             bolts: [WirePose::IDENTITY; TASK_MAX_BOLTS],
+            survey_pose: wire_pose(DPose3::from_translation(DVec3::from_array(
+                self.scenario.survey.tool_position_m,
+            ))),
             pitch_m: self.scenario.bolts.bolt.pitch_m,
             thread_length_m: self.scenario.bolts.bolt.thread_length_m,
             bolt_count: 0,
             target_bolt: self.scenario.pack.target_bolt as u32,
             camera_period_ticks: self.scenario.camera_period_ticks() as u32,
-            reserved: 0,
+            survey_frames: self.scenario.survey.frames,
         };
         for (slot, c) in task.bolts.iter_mut().zip(&self.coarse_bolts) {
             *slot = wire_pose(DPose3::from_translation(*c));

@@ -1,6 +1,7 @@
-//! A task of several bolts through the whole set: the planner takes them one after the other
-//! in the order it planned (the pack domain's shortest tour), skips a seized bolt after one
-//! attempt, reports it with the reason, and goes on with the rest.
+//! A task of several bolts through the whole set: the global camera's survey finds the
+//! bolts first, then the planner takes them one after the other in the order it planned
+//! (the pack domain's shortest tour), skips a seized bolt after one attempt, reports it with
+//! the reason, and goes on with the rest.
 
 use std::time::Duration;
 
@@ -34,9 +35,24 @@ fn every_bolt_is_worked_on_and_the_seized_one_is_skipped_and_reported() {
     let json: serde_json::Value = serde_json::from_str(&out.stdout)
         .unwrap_or_else(|e| panic!("--json printed no JSON ({e}):\n{}", out.stdout));
     let steps = json["steps"].as_array().cloned().unwrap_or_default();
+    // The survey: two Approaches to the survey pose (park, then hold still), no bolt; the
+    // global camera found all four heads, nothing hid one.
+    assert!(steps.len() > 2, "{steps:?}");
+    for s in &steps[..2] {
+        assert_eq!(s["primitive"], "Approach", "{s}");
+        assert_eq!(s["outcome"], "Succeeded", "{s}");
+        assert!(s["bolt"].is_null(), "{s}");
+    }
+    assert_eq!(
+        json["verdict"]["survey"],
+        serde_json::json!({"refined": 4, "obstructed": 0, "unseen": 0, "unmatched_heads": 0}),
+        "{}",
+        json["verdict"]
+    );
+    let steps = &steps[2..];
     // The bolts in the order first worked on: each of the four once, as one run of steps.
     let mut order: Vec<u64> = Vec::new();
-    for s in &steps {
+    for s in steps {
         let b = s["bolt"].as_u64().expect("every step names its bolt");
         if order.last() != Some(&b) {
             assert!(!order.contains(&b), "bolt {b} came back: {steps:?}");

@@ -2,7 +2,8 @@
 //!
 //! Phases: 0 moving (first straight up along the bolt axis if the socket is below the hover
 //! height, so it never drags across the pack, then to the hover pose), 1 settling (position
-//! error under the tolerance and the tool at rest for 50 ms ends it with `Succeeded`).
+//! error under the tolerance and the tool at rest for 50 ms), 2 dwelling (holding the pose
+//! for the goal's `dwell_s`, while the global camera surveys the cover); then `Succeeded`.
 
 use nalgebra::{Isometry3, Point3};
 use shared_types::PrimitiveOutcome;
@@ -23,6 +24,8 @@ pub struct Approach {
     motion: Motion,
     params: Option<ApproachParams>,
     settled: Dwell,
+    /// The tick the pose was reached, once it was.
+    reached: Option<u64>,
 }
 
 impl Approach {
@@ -50,6 +53,7 @@ impl Approach {
         }
         self.params = Some(params);
         self.settled.reset();
+        self.reached = None;
     }
 
     /// One tick.
@@ -68,8 +72,22 @@ impl Approach {
             speed_m_s: REST_SPEED,
             ticks: SETTLE_TICKS,
         };
-        if self.settled.at_rest(&rest, &self.motion, &target, t) {
-            return (action, Progress::Done(PrimitiveOutcome::Succeeded));
+        if self.reached.is_none() && self.settled.at_rest(&rest, &self.motion, &target, t) {
+            self.reached = Some(t.tick);
+        }
+        if let Some(reached) = self.reached {
+            // Ticks are milliseconds; the range check of `dwell_s` bounds the product.
+            let dwell_ticks = (params.dwell_s * 1e3).round() as u64;
+            if t.tick >= reached + dwell_ticks {
+                return (action, Progress::Done(PrimitiveOutcome::Succeeded));
+            }
+            return (
+                action,
+                Progress::Running {
+                    fraction: 0.95,
+                    phase: 2,
+                },
+            );
         }
         (
             action,
