@@ -421,8 +421,14 @@ impl Executive {
         }
     }
 
-    /// A goal of the survey: Approach to the survey pose, holding it `dwell_s`.
-    fn survey_goal(&mut self, belief: &PredicateBelief, start_tick: u64, dwell_s: f64) -> Decision {
+    /// A goal of the survey, pending from now: Approach to the survey pose, holding it
+    /// `dwell_s`.
+    fn survey_goal(
+        &mut self,
+        belief: &PredicateBelief,
+        start_tick: u64,
+        dwell_s: f64,
+    ) -> PrimitiveGoal {
         let goal = PrimitiveGoal {
             header: Header {
                 tick: start_tick,
@@ -462,7 +468,7 @@ impl Executive {
             max_spindle_torque_nm: 0.0,
         };
         self.pending = Some((goal, step));
-        Decision::Dispatch(goal)
+        goal
     }
 
     /// The first decision, from the first belief.
@@ -471,7 +477,8 @@ impl Executive {
             return Ok(Decision::Finish(PlanState::Failed));
         }
         if self.survey == SurveyPhase::Parking {
-            return Ok(self.survey_goal(belief, belief.header.tick + 1, 0.0));
+            let park = self.survey_goal(belief, belief.header.tick + 1, 0.0);
+            return Ok(Decision::Dispatch(park));
         }
         self.plan(belief, belief.header.tick)
     }
@@ -509,10 +516,8 @@ impl Executive {
                 frames: self.task.survey_frames,
                 reserved: 0,
             };
-            return Ok(match self.survey_goal(belief, start, dwell_s) {
-                Decision::Dispatch(goal) => Decision::Survey(request, goal),
-                other => other,
-            });
+            let hold = self.survey_goal(belief, start, dwell_s);
+            return Ok(Decision::Survey(request, hold));
         }
         self.survey = SurveyPhase::Awaiting(result.header.tick);
         Ok(Decision::AwaitSurvey(self.survey_id()))
