@@ -208,13 +208,19 @@ impl Executive {
             SurveyPhase::Off
         };
         // Without a survey the arm starts above the cover's middle and the planned tour
-        // starts there; after one it starts at the survey pose (planned again then).
+        // starts there. With one the tour starts at the survey pose and is planned when the
+        // survey is over, on the poses it gave (an optimal tour of 14 bolts is a search of
+        // a second or two: once per episode is enough).
         let bolts = task.bolts();
-        let n = bolts.len().max(1) as f64;
-        let home = bolts.iter().fold([0.0, 0.0], |a, b| {
-            [a[0] + b.position[0] / n, a[1] + b.position[1] / n]
-        });
-        let todo = bolt_order(&task, home);
+        let todo = if survey == SurveyPhase::Off {
+            let n = bolts.len().max(1) as f64;
+            let home = bolts.iter().fold([0.0, 0.0], |a, b| {
+                [a[0] + b.position[0] / n, a[1] + b.position[1] / n]
+            });
+            bolt_order(&task, home)
+        } else {
+            (0..bolts.len() as u32).collect()
+        };
         Self {
             domain,
             task,
@@ -497,6 +503,7 @@ impl Executive {
                 "survey move failed; the coarse poses are used as given"
             );
             self.survey = SurveyPhase::Off;
+            self.todo = self.tour_from_survey_pose();
             return self.plan(belief, result.header.tick);
         }
         if self.survey == SurveyPhase::Parking {
@@ -521,6 +528,12 @@ impl Executive {
         }
         self.survey = SurveyPhase::Awaiting(result.header.tick);
         Ok(Decision::AwaitSurvey(self.survey_id()))
+    }
+
+    /// The bolts in the order of the shortest tour from the survey pose.
+    fn tour_from_survey_pose(&self) -> std::collections::VecDeque<u32> {
+        let p = self.task.survey_pose.position;
+        bolt_order(&self.task, [p[0], p[1]])
     }
 
     /// The id of the survey under way (the hold's goal id, shifted).
@@ -559,8 +572,7 @@ impl Executive {
             unmatched_heads = used.unmatched_heads,
             "survey answered"
         );
-        let p = self.task.survey_pose.position;
-        self.todo = bolt_order(&self.task, [p[0], p[1]]);
+        self.todo = self.tour_from_survey_pose();
         self.survey_used = Some(used);
         self.plan(belief, answering).map(Some)
     }

@@ -23,6 +23,10 @@ pub struct EpisodeConfig {
     pub peers: Vec<&'static str>,
     /// Bound on each wait for a peer (lock-step answers, followers leaving at the end).
     pub peer_timeout: Duration,
+    /// Bound on the wait for the planner's answer to a result in lock-step: planning can
+    /// take seconds (a cover's bolt order, a loaded machine), and a planner that died is
+    /// noticed at once by the supervisor, so this only bounds a planner that hangs.
+    pub planner_timeout: Duration,
     /// Bound on the wait for peers before tick 0.
     pub startup_timeout: Duration,
 }
@@ -43,6 +47,10 @@ pub struct EpisodeArgs {
     /// Longest wait for all peers before tick 0, ms.
     #[arg(long, default_value_t = 10_000)]
     pub startup_timeout_ms: u64,
+    /// Longest wait for the planner's answer to a primitive's result in lock-step, ms (the
+    /// simulator's clock stands still meanwhile).
+    #[arg(long, default_value_t = 30_000)]
+    pub planner_timeout_ms: u64,
 }
 
 impl EpisodeArgs {
@@ -83,6 +91,7 @@ impl EpisodeArgs {
             peers,
             peer_timeout,
             startup_timeout: Duration::from_millis(self.startup_timeout_ms),
+            planner_timeout: Duration::from_millis(self.planner_timeout_ms),
         })
     }
 }
@@ -96,6 +105,7 @@ mod tests {
             duration_s,
             peers: peers.iter().map(|p| (*p).to_owned()).collect(),
             startup_timeout_ms: 500,
+            planner_timeout_ms: 30_000,
         }
     }
 

@@ -267,7 +267,7 @@ pub fn run_lockstep<P: Plant, T: BusTap>(
                         status_rx,
                         &mut last_goal,
                         tick,
-                        cfg.peer_timeout,
+                        cfg.planner_timeout,
                         &ctx.stop,
                         tap,
                     )?;
