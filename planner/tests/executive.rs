@@ -22,6 +22,7 @@ fn task() -> TaskSpec {
         survey_pose: Pose::IDENTITY,
         pitch_m: 1.25e-3,
         thread_length_m: 0.01,
+        coarse_sigma_m: [0.005, 0.005, 0.0],
         bolt_count: 1,
         target_bolt: 0,
         camera_period_ticks: 33,
@@ -520,8 +521,15 @@ fn a_survey_parks_holds_for_the_frames_and_moves_the_bolts_onto_the_heads_found(
     }
     let first = goal(e.on_survey(&answer, &b).unwrap().expect("a decision"));
     // The tour starts at the survey pose: bolt 0 is nearest; its goal starts after the hold.
+    // Its coarse pose (5 mm in x and y, exact in z) fused with the head (1 mm): 25/26 of the
+    // way in x, not at all in z.
     assert_eq!(first.bolt_index, 0);
-    assert_eq!(first.target.position, [0.403, 0.10, 0.101]);
+    let [x, y, z] = first.target.position;
+    assert!((x - (0.40 + 0.003 * 25.0 / 26.0)).abs() < 1e-9, "{x}");
+    assert!(
+        (y - 0.10).abs() < 1e-12 && (z - 0.1).abs() < 1e-12,
+        "{y} {z}"
+    );
     assert_eq!(first.header.tick, 11_001);
     let used = e.survey_used().expect("the survey was used");
     assert_eq!(used.refined.len(), 2);

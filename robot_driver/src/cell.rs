@@ -132,6 +132,10 @@ pub struct TaskSpecFile {
     pub pitch_m: f64,
     /// Engaged thread length, m.
     pub thread_length_m: f64,
+    /// 1-sigma error of the bolts' positions along x, y, z, m (default 5 mm each): how far
+    /// the survey's heads may move them.
+    #[serde(default = "default_coarse_sigma")]
+    pub coarse_sigma_m: [f64; 3],
     /// Global frames to average in a survey of the cover before the first bolt (0: none;
     /// the bolts' poses are used as given).
     #[serde(default)]
@@ -140,6 +144,10 @@ pub struct TaskSpecFile {
     /// pointing down, with the arm and tool out of the global camera's view of the cover).
     #[serde(default)]
     pub survey_position_m: [f64; 3],
+}
+
+fn default_coarse_sigma() -> [f64; 3] {
+    [0.005; 3]
 }
 
 /// `[episode]`.

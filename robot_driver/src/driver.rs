@@ -116,6 +116,7 @@ impl RobotHardware for ModelDriver {
             },
             pitch_m: t.pitch_m,
             thread_length_m: t.thread_length_m,
+            coarse_sigma_m: t.coarse_sigma_m,
             bolt_count: 0,
             target_bolt: t.target_bolt,
             camera_period_ticks: self.cell.camera_period_ticks() as u32,

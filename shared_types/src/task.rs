@@ -32,6 +32,9 @@ pub struct TaskSpec {
     pub pitch_m: f64,
     /// Engaged thread length, m.
     pub thread_length_m: f64,
+    /// 1-sigma error of every coarse bolt position along base x, y and z, m: how far the
+    /// survey's heads may be trusted over the coarse poses (0 on an axis: exact there).
+    pub coarse_sigma_m: [f64; 3],
     /// Bolts in the task.
     pub bolt_count: u32,
     /// The bolt of the paper's single-bolt experiments (the first to remove).
@@ -86,5 +89,6 @@ impl PlannerStatus {
 
 impl_message!(TaskSpec, PlannerStatus);
 
-const _: () = assert!(core::mem::size_of::<TaskSpec>() == 24 + 56 * TASK_MAX_BOLTS + 56 + 16 + 16);
+const _: () =
+    assert!(core::mem::size_of::<TaskSpec>() == 24 + 56 * TASK_MAX_BOLTS + 56 + 16 + 24 + 16);
 const _: () = assert!(core::mem::size_of::<PlannerStatus>() == 24 + 8);

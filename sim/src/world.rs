@@ -403,6 +403,12 @@ impl World {
             ))),
             pitch_m: self.scenario.bolts.bolt.pitch_m,
             thread_length_m: self.scenario.bolts.bolt.thread_length_m,
+            // The coarse error is drawn in x and y; the pack's height is known.
+            coarse_sigma_m: [
+                self.scenario.coarse_pose.sigma_m,
+                self.scenario.coarse_pose.sigma_m,
+                0.0,
+            ],
             bolt_count: 0,
             target_bolt: self.scenario.pack.target_bolt as u32,
             camera_period_ticks: self.scenario.camera_period_ticks() as u32,
