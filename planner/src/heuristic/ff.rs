@@ -5,8 +5,13 @@
 //! together achieve the goal in the relaxation. Unlike hadd, each marked operator is counted
 //! once, so shared sub-plans are not paid twice. Marked operators applicable in the current
 //! state are FF's "helpful actions", exposed as [`Heuristic::preferred`].
+//!
+//! With unit costs this is pyperplan's hFF: the same hadd supporters (see
+//! [`RelaxedTask::propagate`] for the tie rule) and h = the number of distinct supporters met
+//! walking back from the goals, so on a STRIPS task both give the same h for the same state
+//! whenever fact and operator orders agree.
 
-use super::relaxed::RelaxedTask;
+use super::relaxed::{NO_SUPPORTER, RelaxedTask};
 use super::{Estimate, Heuristic};
 use crate::state::{self, FactId};
 use crate::task::Task;
@@ -67,7 +72,7 @@ impl Heuristic for FfHeuristic<'_> {
         let mut h = 0u64;
         while let Some(f) = self.stack.pop() {
             let o = r.supporter[f as usize];
-            if o == u32::MAX || self.marked_op[o as usize] {
+            if o == NO_SUPPORTER || self.marked_op[o as usize] {
                 continue;
             }
             self.marked_op[o as usize] = true;

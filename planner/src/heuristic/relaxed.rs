@@ -13,6 +13,9 @@ use std::collections::BinaryHeap;
 /// Cost of an unreached fact.
 pub const INF: u64 = u64::MAX / 4;
 
+/// Supporter of a fact that is true in the state or unreached.
+pub const NO_SUPPORTER: u32 = u32::MAX;
+
 /// The relaxed task plus scratch memory for one propagation at a time.
 pub struct RelaxedTask {
     /// Per operator: number of preconditions.
@@ -41,11 +44,23 @@ pub struct RelaxedTask {
     pub is_goal: Vec<bool>,
     /// Scratch: relaxed cost of each fact after [`RelaxedTask::propagate`].
     pub fact_cost: Vec<u64>,
-    /// Scratch: best supporting operator of each fact (`u32::MAX` if none / initially true).
+    /// Scratch: best supporting operator of each fact ([`NO_SUPPORTER`] if none / initially
+    /// true).
     pub supporter: Vec<u32>,
-    unsat: Vec<u32>,
-    op_cost: Vec<u64>,
+    /// Per operator: its state at the start of a propagation (own cost, all preconditions
+    /// unsettled); copied into `pending` in one go.
+    fresh: Vec<Pending>,
+    pending: Vec<Pending>,
     queue: BucketQueue,
+}
+
+/// An operator during propagation: the cost accumulated so far (its own plus that of each
+/// settled precondition) and how many preconditions are not settled yet. Kept together so the
+/// hot loop touches one cache line per operator.
+#[derive(Debug, Clone, Copy)]
+struct Pending {
+    cost: u64,
+    unsat: u32,
 }
 
 /// Monotone priority queue for Dijkstra over integer costs: one bucket per cost below
@@ -127,16 +142,20 @@ impl RelaxedTask {
             pre_of: Vec::new(),
             pre_of_start: Vec::new(),
             no_pre: Vec::new(),
-            goal: task.goal.clone(),
+            goal: Vec::new(),
             is_goal: vec![false; nf],
             fact_cost: vec![INF; nf],
-            supporter: vec![u32::MAX; nf],
-            unsat: Vec::new(),
-            op_cost: Vec::new(),
+            supporter: vec![NO_SUPPORTER; nf],
+            fresh: Vec::new(),
+            pending: Vec::new(),
             queue: BucketQueue::new(),
         };
+        // Each goal fact once: `propagate` counts settled goals to stop early.
         for &g in &task.goal {
-            r.is_goal[g as usize] = true;
+            if !r.is_goal[g as usize] {
+                r.is_goal[g as usize] = true;
+                r.goal.push(g);
+            }
         }
         let push_op = |r: &mut RelaxedTask, pre: &[FactId], add: &[FactId], cost: u64, a: usize| {
             if add.is_empty() {
@@ -186,8 +205,13 @@ impl RelaxedTask {
             }
         }
         r.pre_of_start = start;
-        r.unsat = vec![0; nops];
-        r.op_cost = vec![0; nops];
+        r.fresh = (0..nops)
+            .map(|o| Pending {
+                cost: r.cost[o],
+                unsat: r.num_pre[o],
+            })
+            .collect();
+        r.pending = r.fresh.clone();
         r
     }
 
@@ -206,74 +230,100 @@ impl RelaxedTask {
     /// Computes hadd costs and best supporters of all facts from state `bits` (Dijkstra-like
     /// propagation; stops once every goal fact is settled). Returns false if a goal is
     /// unreachable.
+    ///
+    /// The best supporter of a fact is the first operator that reaches its final cost: facts
+    /// are settled in order of cost and, among equal costs, first in, first out; an operator is
+    /// applied the moment its last precondition is settled, and it replaces a fact's supporter
+    /// only if it is strictly cheaper. This is the rule of pyperplan's hFF (its `dijkstra` with
+    /// a counter as heap tie-breaker), so both planners build their relaxed plans alike; only
+    /// the orders in which facts and operators are listed differ.
     pub fn propagate(&mut self, bits: &[u64]) -> bool {
-        self.fact_cost.fill(INF);
-        self.supporter.fill(u32::MAX);
-        self.unsat.copy_from_slice(&self.num_pre);
-        self.queue.clear();
-        let mut goals_left = 0usize;
-        for &g in &self.goal {
-            if !state::test(bits, g) {
-                goals_left += 1;
-            }
-        }
+        let goals_left = self.goal.iter().filter(|&&g| !state::test(bits, g)).count();
         if goals_left == 0 {
             return true;
         }
+        // Split the borrows into plain slices, so the hot loop keeps them in registers
+        // instead of reloading each `Vec` through `self` after every write.
+        let RelaxedTask {
+            add,
+            add_start,
+            pre_of,
+            pre_of_start,
+            no_pre,
+            goal,
+            is_goal,
+            fact_cost,
+            supporter,
+            fresh,
+            pending,
+            queue,
+            ..
+        } = self;
+        let (fact_cost, supporter) = (&mut fact_cost[..], &mut supporter[..]);
+        let pending = &mut pending[..];
+        let (add, add_start, pre_of, pre_of_start) =
+            (&add[..], &add_start[..], &pre_of[..], &pre_of_start[..]);
+        fact_cost.fill(INF);
+        supporter.fill(NO_SUPPORTER);
+        pending.copy_from_slice(fresh);
+        queue.clear();
         state::for_each_fact(bits, |f| {
-            self.fact_cost[f as usize] = 0;
-            self.queue.push(0, f);
+            fact_cost[f as usize] = 0;
+            queue.push(0, f);
         });
-        for i in 0..self.no_pre.len() {
-            let o = self.no_pre[i] as usize;
-            self.op_cost[o] = self.cost[o];
-            self.fire(o);
+        for &o in no_pre.iter() {
+            let o = o as usize;
+            let adds = &add[add_start[o] as usize..add_start[o + 1] as usize];
+            apply(o, pending[o].cost, adds, fact_cost, supporter, queue);
         }
-        // Goals may be listed twice; count each fact once by clearing its flag when settled.
+        // Goal facts are distinct (see `new`) and each is settled once, so counting settled
+        // goals tells when all are.
         let mut settled_goals = 0usize;
-        while let Some((c, f)) = self.queue.pop() {
+        while let Some((c, f)) = queue.pop() {
             let fi = f as usize;
-            if c > self.fact_cost[fi] {
-                continue;
+            if c > fact_cost[fi] {
+                continue; // stale: reached again more cheaply after this entry was queued
             }
-            if self.is_goal[fi] && c > 0 {
+            if c > 0 && is_goal[fi] {
                 settled_goals += 1;
-                if settled_goals >= goals_left {
+                if settled_goals == goals_left {
                     break;
                 }
             }
-            let (s, e) = (
-                self.pre_of_start[fi] as usize,
-                self.pre_of_start[fi + 1] as usize,
-            );
-            for i in s..e {
-                let o = self.pre_of[i] as usize;
-                let left = &mut self.unsat[o];
-                let acc = &mut self.op_cost[o];
-                if *left == self.num_pre[o] {
-                    *acc = self.cost[o];
-                }
-                *acc = acc.saturating_add(c);
-                *left -= 1;
-                if *left == 0 {
-                    self.fire(o);
+            for &o in &pre_of[pre_of_start[fi] as usize..pre_of_start[fi + 1] as usize] {
+                let o = o as usize;
+                let p = &mut pending[o];
+                p.cost = p.cost.saturating_add(c);
+                p.unsat -= 1;
+                if p.unsat == 0 {
+                    let c = p.cost;
+                    let adds = &add[add_start[o] as usize..add_start[o + 1] as usize];
+                    apply(o, c, adds, fact_cost, supporter, queue);
                 }
             }
         }
-        self.goal.iter().all(|&g| self.fact_cost[g as usize] < INF)
+        goal.iter().all(|&g| fact_cost[g as usize] < INF)
     }
+}
 
-    #[inline]
-    fn fire(&mut self, o: usize) {
-        let c = self.op_cost[o].min(INF);
-        let (s, e) = (self.add_start[o] as usize, self.add_start[o + 1] as usize);
-        for i in s..e {
-            let f = self.add[i] as usize;
-            if c < self.fact_cost[f] {
-                self.fact_cost[f] = c;
-                self.supporter[f] = o as u32;
-                self.queue.push(c, f as FactId);
-            }
+/// Applies relaxed operator `o`, of accumulated cost `c`, to its `adds`: each add it reaches
+/// more cheaply than before gets `o` as supporter and is queued at `c`.
+#[inline(always)]
+fn apply(
+    o: usize,
+    c: u64,
+    adds: &[FactId],
+    fact_cost: &mut [u64],
+    supporter: &mut [u32],
+    queue: &mut BucketQueue,
+) {
+    let c = c.min(INF);
+    for &f in adds {
+        let fi = f as usize;
+        if c < fact_cost[fi] {
+            fact_cost[fi] = c;
+            supporter[fi] = o as u32;
+            queue.push(c, f);
         }
     }
 }
