@@ -391,13 +391,17 @@ fn report(
     resumed: usize,
 ) -> String {
     let earlier = if resumed > 0 {
-        format!(" ({resumed} trials were run before, by a run this one resumed)")
+        format!(
+            " for the {} run now ({resumed} were run before, by a run this one resumed)",
+            rows.len().saturating_sub(resumed)
+        )
     } else {
         String::new()
     };
     let mut out = format!(
-        "# Trials: {} {} obstacles\n\n{}; {} trials per point, seeds {}..{}, {} at a time, {:.0} s wall{earlier}.\n\n",
+        "# Trials: {} on `{}`, {} obstacles\n\n{}; {} trials per point, seeds {}..{}, {} at a time, {:.0} s wall{earlier}.\n\n",
         cfg.method,
+        cfg.scenario,
         if cfg.obstacles { "with" } else { "without" },
         cfg.sweep.describe(),
         cfg.trials,
