@@ -118,13 +118,18 @@ enum SurveyPhase {
     Off,
     /// Moving to the survey pose.
     Parking,
-    /// Holding still there while the frames are taken.
-    Surveying,
-    /// Waiting for perception's answer; the hold ended with a result at this tick.
-    Awaiting(u64),
+    /// Holding still there while the frames of survey `.0` are taken.
+    Surveying(u64),
+    /// Waiting for the answer to survey `id`; the hold ended with a result at `answering`.
+    Awaiting {
+        /// The survey.
+        id: u64,
+        /// Tick of the hold's result, which the next goal answers.
+        answering: u64,
+    },
 }
 
-/// Survey ids are goal ids shifted by this, so the two never mix up in a log.
+/// A survey's id is its hold's goal id shifted by this, so the two never mix up in a log.
 const SURVEY_ID_BASE: u64 = 1 << 32;
 /// Hover of the tool above the survey pose, m.
 const SURVEY_HOVER_M: f64 = 0.04;
@@ -411,6 +416,19 @@ impl Executive {
             }
             .encode(),
         };
+        self.new_goal(start_tick, kind, bolt, params, GOAL_TIMEOUT_MS, index)
+    }
+
+    /// The next goal, with the next id: `kind` toward `target`, starting at `start_tick`.
+    fn new_goal(
+        &mut self,
+        start_tick: u64,
+        kind: PrimitiveKind,
+        target: Pose,
+        params: [f64; 8],
+        timeout_ms: u64,
+        bolt_index: u32,
+    ) -> PrimitiveGoal {
         let id = self.next_goal;
         self.next_goal += 1;
         PrimitiveGoal {
@@ -419,11 +437,11 @@ impl Executive {
                 ..Header::default()
             },
             goal_id: id,
-            target: bolt,
+            target,
             params,
-            timeout_ms: GOAL_TIMEOUT_MS,
+            timeout_ms,
             kind: kind.to_raw(),
-            bolt_index: index,
+            bolt_index,
         }
     }
 
@@ -435,27 +453,25 @@ impl Executive {
         start_tick: u64,
         dwell_s: f64,
     ) -> PrimitiveGoal {
-        let goal = PrimitiveGoal {
-            header: Header {
-                tick: start_tick,
-                ..Header::default()
-            },
-            goal_id: self.next_goal,
-            target: Pose {
-                position: self.task.survey_pose.position,
-                ..Pose::IDENTITY
-            },
-            params: ApproachParams {
-                hover_m: SURVEY_HOVER_M,
-                dwell_s,
-                ..ApproachParams::default()
-            }
-            .encode(),
-            timeout_ms: GOAL_TIMEOUT_MS + (dwell_s * 1e3).ceil() as u64,
-            kind: PrimitiveKind::Approach.to_raw(),
-            bolt_index: u32::MAX,
+        let target = Pose {
+            position: self.task.survey_pose.position,
+            ..Pose::IDENTITY
         };
-        self.next_goal += 1;
+        let params = ApproachParams {
+            hover_m: SURVEY_HOVER_M,
+            dwell_s,
+            ..ApproachParams::default()
+        }
+        .encode();
+        let timeout_ms = GOAL_TIMEOUT_MS + (dwell_s * 1e3).ceil() as u64;
+        let goal = self.new_goal(
+            start_tick,
+            PrimitiveKind::Approach,
+            target,
+            params,
+            timeout_ms,
+            u32::MAX,
+        );
         let plan = if dwell_s > 0.0 {
             format!("(survey {} frames)", self.task.survey_frames)
         } else {
@@ -507,13 +523,14 @@ impl Executive {
             return self.plan(belief, result.header.tick);
         }
         if self.survey == SurveyPhase::Parking {
-            self.survey = SurveyPhase::Surveying;
             let period = u64::from(self.task.camera_period_ticks.max(1));
             let frames = u64::from(self.task.survey_frames);
             // Every frame asked for is taken before the hold ends: one period spare.
             let dwell_s = ((frames + 1) * period) as f64 * 1e-3;
             let start = result.header.tick + 1;
-            let id = SURVEY_ID_BASE + self.next_goal;
+            let hold = self.survey_goal(belief, start, dwell_s);
+            let id = SURVEY_ID_BASE + hold.goal_id;
+            self.survey = SurveyPhase::Surveying(id);
             let request = SurveyRequest {
                 header: Header {
                     tick: start,
@@ -523,11 +540,16 @@ impl Executive {
                 frames: self.task.survey_frames,
                 reserved: 0,
             };
-            let hold = self.survey_goal(belief, start, dwell_s);
             return Ok(Decision::Survey(request, hold));
         }
-        self.survey = SurveyPhase::Awaiting(result.header.tick);
-        Ok(Decision::AwaitSurvey(self.survey_id()))
+        let SurveyPhase::Surveying(id) = self.survey else {
+            return self.plan(belief, result.header.tick);
+        };
+        self.survey = SurveyPhase::Awaiting {
+            id,
+            answering: result.header.tick,
+        };
+        Ok(Decision::AwaitSurvey(id))
     }
 
     /// The bolts in the order of the shortest tour from the survey pose.
@@ -536,14 +558,12 @@ impl Executive {
         bolt_order(&self.task, [p[0], p[1]])
     }
 
-    /// The id of the survey under way (the hold's goal id, shifted).
-    fn survey_id(&self) -> u64 {
-        SURVEY_ID_BASE + self.next_goal - 1
-    }
-
     /// Whether the executive waits for the answer to a survey, and which.
     pub fn awaiting_survey(&self) -> Option<u64> {
-        matches!(self.survey, SurveyPhase::Awaiting(_)).then(|| self.survey_id())
+        match self.survey {
+            SurveyPhase::Awaiting { id, .. } => Some(id),
+            _ => None,
+        }
     }
 
     /// The survey's answer: the bolts take the heads it found, the bolt order is planned
@@ -555,10 +575,10 @@ impl Executive {
         answer: &CoarseBolts,
         belief: &PredicateBelief,
     ) -> Result<Option<Decision>> {
-        let SurveyPhase::Awaiting(answering) = self.survey else {
+        let SurveyPhase::Awaiting { id, answering } = self.survey else {
             return Ok(None);
         };
-        if answer.survey_id != self.survey_id() {
+        if answer.survey_id != id {
             return Ok(None);
         }
         self.survey = SurveyPhase::Off;
@@ -603,7 +623,10 @@ impl Executive {
             "step"
         );
         self.steps.push(step);
-        if matches!(self.survey, SurveyPhase::Parking | SurveyPhase::Surveying) {
+        if matches!(
+            self.survey,
+            SurveyPhase::Parking | SurveyPhase::Surveying(_)
+        ) {
             return self.on_survey_step(outcome, result, belief).map(Some);
         }
         let kind = goal.kind().unwrap_or(PrimitiveKind::Approach);
