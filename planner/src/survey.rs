@@ -144,25 +144,14 @@ fn near_an_object(p: &[f64; 3], answer: &CoarseBolts) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use shared_types::{Header, Pose, SurveyBolt, SurveyObject, TASK_MAX_BOLTS};
+    use shared_types::{SurveyBolt, SurveyObject};
 
     /// A task of bolts at `positions` known to `sigma` (m) in x and y, exactly in z.
     fn task(positions: &[[f64; 3]], sigma: f64) -> TaskSpec {
-        let mut bolts = [Pose::IDENTITY; TASK_MAX_BOLTS];
-        for (b, p) in bolts.iter_mut().zip(positions) {
-            b.position = *p;
-        }
         TaskSpec {
-            header: Header::default(),
-            bolts,
-            survey_pose: Pose::IDENTITY,
-            pitch_m: 1.25e-3,
-            thread_length_m: 0.01,
             coarse_sigma_m: [sigma, sigma, 0.0],
-            bolt_count: positions.len() as u32,
-            target_bolt: 0,
-            camera_period_ticks: 33,
             survey_frames: 240,
+            ..TaskSpec::new(positions.iter().copied(), 1.25e-3, 0.01, 33)
         }
     }
 

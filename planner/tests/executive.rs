@@ -10,23 +10,13 @@ use planner::executive::{Decision, Executive, MAX_FAILURES_PER_PRIMITIVE};
 use planner::parse_domain_file;
 use shared_types::{
     Header, PlanState, Pose, PredicateBelief, PrimitiveGoal, PrimitiveKind, PrimitiveOutcome,
-    PrimitiveResult, TASK_MAX_BOLTS, TaskSpec,
+    PrimitiveResult, TaskSpec,
 };
 
 fn task() -> TaskSpec {
-    let mut bolts = [Pose::IDENTITY; TASK_MAX_BOLTS];
-    bolts[0].position = [0.5, 0.0, 0.1];
     TaskSpec {
-        header: Header::default(),
-        bolts,
-        survey_pose: Pose::IDENTITY,
-        pitch_m: 1.25e-3,
-        thread_length_m: 0.01,
         coarse_sigma_m: [0.005, 0.005, 0.0],
-        bolt_count: 1,
-        target_bolt: 0,
-        camera_period_ticks: 33,
-        survey_frames: 0,
+        ..TaskSpec::new([[0.5, 0.0, 0.1]], 1.25e-3, 0.01, 33)
     }
 }
 
@@ -447,18 +437,20 @@ fn mates_that_perception_never_confirms_are_bounded_too() {
 
 /// A task of three bolts that asks for a survey from a pose off the cover.
 fn surveyed_task() -> TaskSpec {
-    let mut t = task();
-    for (b, p) in t
-        .bolts
-        .iter_mut()
-        .zip([[0.40, 0.10, 0.1], [0.40, -0.10, 0.1], [0.60, 0.0, 0.1]])
-    {
-        b.position = p;
+    TaskSpec {
+        survey_pose: Pose {
+            position: [0.22, 0.35, 0.1],
+            ..Pose::IDENTITY
+        },
+        survey_frames: 240,
+        coarse_sigma_m: [0.005, 0.005, 0.0],
+        ..TaskSpec::new(
+            [[0.40, 0.10, 0.1], [0.40, -0.10, 0.1], [0.60, 0.0, 0.1]],
+            1.25e-3,
+            0.01,
+            33,
+        )
     }
-    t.bolt_count = 3;
-    t.survey_pose.position = [0.22, 0.35, 0.1];
-    t.survey_frames = 240;
-    t
 }
 
 fn at_tick(g: &PrimitiveGoal, outcome: PrimitiveOutcome, tick: u64) -> PrimitiveResult {

@@ -6,8 +6,7 @@ use rt_controller::model::{FrameId, ModelError, RobotModel};
 use services::ProcessReport;
 use services::process::BodyError;
 use shared_types::{
-    CameraId, DepthFrame, Header, JointCommand, NUM_JOINTS, Pose, RobotState, SpindleMode,
-    TASK_MAX_BOLTS, TaskSpec,
+    CameraId, DepthFrame, JointCommand, NUM_JOINTS, Pose, RobotState, SpindleMode, TaskSpec,
 };
 
 use crate::arm::{DT, ModelArm};
@@ -107,29 +106,21 @@ impl RobotHardware for ModelDriver {
 
     fn task_spec(&self) -> Option<TaskSpec> {
         let t = &self.cell.task;
-        let mut task = TaskSpec {
-            header: Header::default(),
-            bolts: [Pose::IDENTITY; TASK_MAX_BOLTS],
+        Some(TaskSpec {
             survey_pose: Pose {
                 position: t.survey_position_m,
-                rotation: [1.0, 0.0, 0.0, 0.0],
+                ..Pose::IDENTITY
             },
-            pitch_m: t.pitch_m,
-            thread_length_m: t.thread_length_m,
             coarse_sigma_m: t.coarse_sigma_m,
-            bolt_count: 0,
             target_bolt: t.target_bolt,
-            camera_period_ticks: self.cell.camera_period_ticks() as u32,
             survey_frames: t.survey_frames,
-        };
-        for (slot, p) in task.bolts.iter_mut().zip(&t.bolts) {
-            *slot = Pose {
-                position: *p,
-                rotation: [1.0, 0.0, 0.0, 0.0],
-            };
-            task.bolt_count += 1;
-        }
-        Some(task)
+            ..TaskSpec::new(
+                t.bolts.iter().copied(),
+                t.pitch_m,
+                t.thread_length_m,
+                self.cell.camera_period_ticks() as u32,
+            )
+        })
     }
 
     fn apply(&mut self, cmd: &JointCommand) {

@@ -49,6 +49,36 @@ pub struct TaskSpec {
 }
 
 impl TaskSpec {
+    /// A task of the bolts whose head tops are at `positions` (base frame, each bolt's axis
+    /// along base z), all of one thread, the first the target, no survey and the coarse poses
+    /// taken as exact: what every robot side starts from before setting the fields its
+    /// source knows. Positions beyond [`TASK_MAX_BOLTS`] are dropped; a robot side checks
+    /// its count against the capacity where it reads it, so it can name the file.
+    pub fn new(
+        positions: impl IntoIterator<Item = [f64; 3]>,
+        pitch_m: f64,
+        thread_length_m: f64,
+        camera_period_ticks: u32,
+    ) -> Self {
+        let mut task = Self {
+            header: Header::default(),
+            bolts: [Pose::IDENTITY; TASK_MAX_BOLTS],
+            survey_pose: Pose::IDENTITY,
+            pitch_m,
+            thread_length_m,
+            coarse_sigma_m: [0.0; 3],
+            bolt_count: 0,
+            target_bolt: 0,
+            camera_period_ticks,
+            survey_frames: 0,
+        };
+        for (slot, position) in task.bolts.iter_mut().zip(positions) {
+            slot.position = position;
+            task.bolt_count += 1;
+        }
+        task
+    }
+
     /// The valid bolt poses (clamped to the capacity if the count is corrupt).
     pub fn bolts(&self) -> &[Pose] {
         &self.bolts[..(self.bolt_count as usize).min(TASK_MAX_BOLTS)]
@@ -92,3 +122,25 @@ impl_message!(TaskSpec, PlannerStatus);
 const _: () =
     assert!(core::mem::size_of::<TaskSpec>() == 24 + 56 * TASK_MAX_BOLTS + 56 + 16 + 24 + 16);
 const _: () = assert!(core::mem::size_of::<PlannerStatus>() == 24 + 8);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_new_task_holds_its_bolts_in_order_and_drops_those_beyond_the_capacity() {
+        let positions = (0..TASK_MAX_BOLTS + 3).map(|i| [i as f64, 0.5, 0.1]);
+        let task = TaskSpec::new(positions, 1.25e-3, 0.01, 33);
+        assert_eq!(task.bolt_count as usize, TASK_MAX_BOLTS);
+        for (i, b) in task.bolts().iter().enumerate() {
+            assert_eq!(b.position, [i as f64, 0.5, 0.1]);
+            assert_eq!(b.rotation, Pose::IDENTITY.rotation);
+        }
+        assert_eq!(task.survey_frames, 0);
+        assert_eq!(task.target_bolt, 0);
+
+        let two = TaskSpec::new([[0.4, 0.1, 0.1], [0.6, 0.0, 0.1]], 1.25e-3, 0.01, 33);
+        assert_eq!(two.bolts().len(), 2);
+        assert_eq!(two.bolts()[1].position, [0.6, 0.0, 0.1]);
+    }
+}

@@ -14,8 +14,7 @@ use glamx::{DPose3, DQuat, DVec3};
 use rapier3d::prelude::*;
 use shared_types::{
     BoltState, CameraId, DepthFrame, GroundTruthSample, JointCommand, NUM_JOINTS, Pose as WirePose,
-    RobotState, SpindleMode, TASK_MAX_BOLTS, TRUTH_MAX_BOLTS, TRUTH_MAX_OBSTACLES, TaskSpec,
-    robot_status,
+    RobotState, SpindleMode, TRUTH_MAX_BOLTS, TRUTH_MAX_OBSTACLES, TaskSpec, robot_status,
 };
 
 use crate::arm::{Arm, ArmBuildError};
@@ -395,30 +394,22 @@ impl World {
     /// The task for the planner: every bolt's coarse pose (the target's is
     /// [`World::coarse_target_pose`]), the thread, and which bolt is the target.
     pub fn task_spec(&self) -> TaskSpec {
-        let mut task = TaskSpec {
-            header: shared_types::Header::default(),
-            bolts: [WirePose::IDENTITY; TASK_MAX_BOLTS],
+        let sigma = self.scenario.coarse_pose.sigma_m;
+        TaskSpec {
             survey_pose: wire_pose(DPose3::from_translation(DVec3::from_array(
                 self.scenario.survey.tool_position_m,
             ))),
-            pitch_m: self.scenario.bolts.bolt.pitch_m,
-            thread_length_m: self.scenario.bolts.bolt.thread_length_m,
             // The coarse error is drawn in x and y; the pack's height is known.
-            coarse_sigma_m: [
-                self.scenario.coarse_pose.sigma_m,
-                self.scenario.coarse_pose.sigma_m,
-                0.0,
-            ],
-            bolt_count: 0,
+            coarse_sigma_m: [sigma, sigma, 0.0],
             target_bolt: self.scenario.pack.target_bolt as u32,
-            camera_period_ticks: self.scenario.camera_period_ticks() as u32,
             survey_frames: self.scenario.survey.frames,
-        };
-        for (slot, c) in task.bolts.iter_mut().zip(&self.coarse_bolts) {
-            *slot = wire_pose(DPose3::from_translation(*c));
-            task.bolt_count += 1;
+            ..TaskSpec::new(
+                self.coarse_bolts.iter().map(|c| c.to_array()),
+                self.scenario.bolts.bolt.pitch_m,
+                self.scenario.bolts.bolt.thread_length_m,
+                self.scenario.camera_period_ticks() as u32,
+            )
         }
-        task
     }
 
     /// The arm's kinematics, from the model the multibody was built from.
