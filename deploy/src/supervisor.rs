@@ -217,31 +217,42 @@ pub fn run_set(
     let grace = Duration::from_millis(launch.run.stop_grace_ms);
     let mut outcome: Option<RunOutcome> = None;
     let mut stopping: Option<Stopping> = None;
+    let mut ended: Vec<(usize, ExitStatus)> = Vec::with_capacity(running.len());
     loop {
-        for r in running.iter_mut().filter(|r| r.status.is_none()) {
-            if let Ok(Some(status)) = r.child.try_wait() {
-                r.status = Some(status);
-                let described = describe(status);
-                let pid = r.child.id();
-                let terminated = stopping.as_ref().is_some_and(|s| s.termed);
-                if status.success() {
-                    note(format!("{} (pid {pid}) exited cleanly", r.name));
-                    if r.name == launch.run.ends_with && stopping.is_none() {
-                        stopping = Some(Stopping::after(grace));
-                    }
-                } else if outcome.is_none() && !terminated {
-                    tracing::error!(
-                        "{} (pid {pid}) died: {described}; stopping the others",
-                        r.name
-                    );
-                    outcome = Some(RunOutcome::Failed {
-                        process: r.name.clone(),
-                        status: described,
-                    });
-                    stopping = Some(Stopping::now(grace));
-                } else {
-                    tracing::warn!("{} (pid {pid}) ended: {described}", r.name);
+        ended.clear();
+        for (i, r) in running.iter_mut().enumerate() {
+            if r.status.is_none()
+                && let Ok(Some(status)) = r.child.try_wait()
+            {
+                ended.push((i, status));
+            }
+        }
+        // A child killed by a signal is the cause when others ended in the same poll: they
+        // exited on losing it (a descheduled launcher can see both at once).
+        ended.sort_by_key(|(_, status)| status.signal().is_none());
+        for &(i, status) in &ended {
+            let r = &mut running[i];
+            r.status = Some(status);
+            let described = describe(status);
+            let pid = r.child.id();
+            let terminated = stopping.as_ref().is_some_and(|s| s.termed);
+            if status.success() {
+                note(format!("{} (pid {pid}) exited cleanly", r.name));
+                if r.name == launch.run.ends_with && stopping.is_none() {
+                    stopping = Some(Stopping::after(grace));
                 }
+            } else if outcome.is_none() && !terminated {
+                tracing::error!(
+                    "{} (pid {pid}) died: {described}; stopping the others",
+                    r.name
+                );
+                outcome = Some(RunOutcome::Failed {
+                    process: r.name.clone(),
+                    status: described,
+                });
+                stopping = Some(Stopping::now(grace));
+            } else {
+                tracing::warn!("{} (pid {pid}) ended: {described}", r.name);
             }
         }
         if stop.is_requested() && outcome.is_none() {
