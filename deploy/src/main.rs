@@ -35,7 +35,7 @@ enum Cmd {
     /// The paper's Figure 6 (a) to (d) in one command: `trials` for both methods, without
     /// and with obstacles, on the same seeds. Writes DIR/report.md (the table), the charts,
     /// DIR/trials.csv with every trial, and each configuration's own output in DIR/<config>/.
-    Figure6(Figure6Args),
+    Figure6(SeriesArgs),
     /// Play a recording (`run --record FILE`) back through the real controller, perception
     /// and planner, and report whether they sent the recorded commands and decisions
     /// exactly (exit status 0) or where they first differ (exit status 1).
@@ -115,9 +115,6 @@ struct TrialsArgs {
     /// neurosymbolic (the paper's method) or classic (its baseline).
     #[arg(long, default_value = "neurosymbolic")]
     method: String,
-    /// The points: standard deviations of the coarse pose's error, mm.
-    #[arg(long, value_delimiter = ',', default_values_t = [0.0, 0.5, 1.0, 2.0, 3.0, 4.0, 5.0])]
-    sigma_mm: Vec<f64>,
     /// The paper's runs with obstacles: sigma is the obstacle's placement around the bolt
     /// (the obstacle scenario), the coarse pose's error held at --pose-sigma-mm. (Without
     /// it, and with --scenario, sigma is the coarse pose's error.)
@@ -129,30 +126,15 @@ struct TrialsArgs {
     /// Another scenario: `pack` (a trial succeeds when every bolt is out) or a TOML file.
     #[arg(long, conflicts_with = "obstacles")]
     scenario: Option<String>,
-    /// Trials per point.
-    #[arg(long, default_value_t = 400)]
-    trials: usize,
-    /// Seed of the first trial; trial i runs seed + i at every point.
-    #[arg(long, default_value_t = 0)]
-    seed: u64,
-    /// Trials at a time (default: the machine's cores).
-    #[arg(long)]
-    jobs: Option<usize>,
-    /// Output directory.
-    #[arg(long)]
-    out: PathBuf,
-    /// Launch file; without it the built-in deploy/launch/sim.toml is used.
-    #[arg(long)]
-    launch: Option<PathBuf>,
-    /// Go on with the trials a stopped run of the same experiment left in --out (the
-    /// trials still missing run, the finished ones are kept).
-    #[arg(long)]
-    resume: bool,
+    #[command(flatten)]
+    series: SeriesArgs,
 }
 
+/// What a series of trials is, whichever experiment it serves.
 #[derive(Debug, clap::Args)]
-struct Figure6Args {
-    /// The points: standard deviations of the coarse pose's error, mm.
+struct SeriesArgs {
+    /// The points: the standard deviation swept, mm (the coarse pose's error; with
+    /// obstacles, the obstacle's placement around the bolt).
     #[arg(long, value_delimiter = ',', default_values_t = [0.0, 0.5, 1.0, 2.0, 3.0, 4.0, 5.0])]
     sigma_mm: Vec<f64>,
     /// Trials per point.
@@ -170,7 +152,8 @@ struct Figure6Args {
     /// Launch file; without it the built-in deploy/launch/sim.toml is used.
     #[arg(long)]
     launch: Option<PathBuf>,
-    /// Go on with the trials a stopped run left in --out (each configuration's directory).
+    /// Go on with the trials a stopped run of the same experiment left in --out: the
+    /// finished ones are kept, only the missing ones run.
     #[arg(long)]
     resume: bool,
 }
@@ -366,12 +349,13 @@ fn points_and_jobs(sigma_mm: &[f64], jobs: Option<usize>) -> Result<usize> {
 }
 
 fn trials(args: &TrialsArgs) -> Result<ExitCode> {
+    let series = &args.series;
     if !matches!(args.method.as_str(), "neurosymbolic" | "classic") {
         anyhow::bail!("--method: neurosymbolic or classic, got '{}'", args.method);
     }
     let cfg = deploy::trials::TrialsConfig {
         method: args.method.clone(),
-        sigmas_mm: args.sigma_mm.clone(),
+        sigmas_mm: series.sigma_mm.clone(),
         obstacles: args.obstacles || matches!(args.scenario.as_deref(), Some("obstacle" | "pack")),
         sweep: if args.obstacles {
             if !(args.pose_sigma_mm.is_finite() && args.pose_sigma_mm >= 0.0) {
@@ -394,37 +378,37 @@ fn trials(args: &TrialsArgs) -> Result<ExitCode> {
             }
             .into()
         }),
-        trials: args.trials,
-        seed: args.seed,
-        jobs: points_and_jobs(&args.sigma_mm, args.jobs)?,
-        out: args.out.clone(),
-        resume: args.resume,
+        trials: series.trials,
+        seed: series.seed,
+        jobs: points_and_jobs(&series.sigma_mm, series.jobs)?,
+        out: series.out.clone(),
+        resume: series.resume,
     };
     let stop = ShutdownFlag::install().context("installing signal handlers")?;
-    let outcome = deploy::trials::run(&load_launch(&args.launch)?, &cfg, &stop)?;
+    let outcome = deploy::trials::run(&load_launch(&series.launch)?, &cfg, &stop)?;
     println!("{}", outcome.report);
     println!(
         "written: {}/trials.csv, summary.json, report.md",
-        args.out.display()
+        series.out.display()
     );
     Ok(ExitCode::SUCCESS)
 }
 
-fn figure6(args: &Figure6Args) -> Result<ExitCode> {
+fn figure6(series: &SeriesArgs) -> Result<ExitCode> {
     let cfg = deploy::figure6::FigureConfig {
-        sigmas_mm: args.sigma_mm.clone(),
-        trials: args.trials,
-        seed: args.seed,
-        jobs: points_and_jobs(&args.sigma_mm, args.jobs)?,
-        out: args.out.clone(),
-        resume: args.resume,
+        sigmas_mm: series.sigma_mm.clone(),
+        trials: series.trials,
+        seed: series.seed,
+        jobs: points_and_jobs(&series.sigma_mm, series.jobs)?,
+        out: series.out.clone(),
+        resume: series.resume,
     };
     let stop = ShutdownFlag::install().context("installing signal handlers")?;
-    let report = deploy::figure6::run(&load_launch(&args.launch)?, &cfg, &stop)?;
+    let report = deploy::figure6::run(&load_launch(&series.launch)?, &cfg, &stop)?;
     println!("{report}");
     println!(
         "written: {}/report.md, trials.csv, summary.json, the charts",
-        args.out.display()
+        series.out.display()
     );
     Ok(ExitCode::SUCCESS)
 }
