@@ -227,9 +227,7 @@ pub fn run_set(
                 ended.push((i, status));
             }
         }
-        // A child killed by a signal is the cause when others ended in the same poll: they
-        // exited on losing it (a descheduled launcher can see both at once).
-        ended.sort_by_key(|(_, status)| status.signal().is_none());
+        causes_first(&mut ended);
         for &(i, status) in &ended {
             let r = &mut running[i];
             r.status = Some(status);
@@ -329,6 +327,13 @@ pub fn run_set(
         leftovers,
         wall,
     })
+}
+
+/// Orders the children seen ending in one poll so that those killed by a signal come first,
+/// each group in start order: when others ended in the same poll they exited on losing the
+/// killed one (a descheduled launcher can see both at once), and the report names the cause.
+fn causes_first(ended: &mut [(usize, ExitStatus)]) {
+    ended.sort_by_key(|&(i, status)| (status.signal().is_none(), i));
 }
 
 /// Removes the shared-memory resources of every dead node (killed children are reaped by now,
@@ -436,5 +441,26 @@ fn stop_all(running: &mut [Running], grace: Duration) {
         }
         let _ = r.child.kill();
         let _ = r.child.wait();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_child_killed_by_a_signal_is_the_cause_among_those_ending_in_one_poll() {
+        let exited = |code: i32| ExitStatus::from_raw(code << 8);
+        let killed = |sig: i32| ExitStatus::from_raw(sig);
+        // The simulator (0) exited on losing the planner (3), which was killed.
+        let mut ended = vec![(0, exited(1)), (2, exited(0)), (3, killed(libc::SIGKILL))];
+        causes_first(&mut ended);
+        let order: Vec<usize> = ended.iter().map(|&(i, _)| i).collect();
+        assert_eq!(order, [3, 0, 2]);
+        assert_eq!(describe(ended[0].1), "killed by signal 9 (SIGKILL)");
+        // Among exits alone, start order stands.
+        let mut exits = vec![(2, exited(2)), (1, exited(1))];
+        causes_first(&mut exits);
+        assert_eq!(exits[0].0, 1);
     }
 }
