@@ -20,6 +20,7 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use serde::Serialize;
 use services::{Instance, ShutdownFlag};
+use shared_types::PrimitiveOutcome;
 
 use crate::launch_file::LaunchFile;
 use crate::summary;
@@ -157,17 +158,28 @@ impl FailureReason {
         }
     }
 
-    /// The reason a primitive's outcome (as the planner records it) stands for.
+    /// The reason a primitive's outcome (as the planner records it, by name) stands for;
+    /// `None` for a success, a preempted goal or a name no outcome has.
     fn of_outcome(outcome: &str) -> Option<Self> {
+        let outcome: PrimitiveOutcome =
+            serde_json::from_value(serde_json::Value::String(outcome.to_owned())).ok()?;
         Some(match outcome {
-            "NoEngagement" => FailureReason::NoEngagement,
-            "CamOut" => FailureReason::CamOut,
-            "ObstacleNotCleared" => FailureReason::ObstacleNotCleared,
-            "Timeout" => FailureReason::PrimitiveTimeout,
-            "Seized" => FailureReason::SeizedBolt,
-            "ResidualTooLarge" | "TargetNotSeen" => FailureReason::PerceptionWrong,
-            "SafetyStop" => FailureReason::SafetyStop,
-            _ => return None,
+            PrimitiveOutcome::Succeeded | PrimitiveOutcome::Preempted => return None,
+            // Insert did not seat on the hex: it searched its turns without dropping, or the
+            // spindle jammed short of the depth (the socket on a block's edge).
+            PrimitiveOutcome::NoEngagement | PrimitiveOutcome::DepthNotReached => {
+                FailureReason::NoEngagement
+            }
+            PrimitiveOutcome::CamOut => FailureReason::CamOut,
+            PrimitiveOutcome::ObstacleNotCleared => FailureReason::ObstacleNotCleared,
+            PrimitiveOutcome::Timeout => FailureReason::PrimitiveTimeout,
+            PrimitiveOutcome::Seized => FailureReason::SeizedBolt,
+            PrimitiveOutcome::ResidualTooLarge | PrimitiveOutcome::TargetNotSeen => {
+                FailureReason::PerceptionWrong
+            }
+            PrimitiveOutcome::SafetyStop => FailureReason::SafetyStop,
+            // The controller refused a goal of the planner's: a fault of the set.
+            PrimitiveOutcome::InvalidGoal => FailureReason::ProcessFailed,
         })
     }
 }
@@ -693,8 +705,21 @@ mod tests {
             FailureReason::of_outcome("ResidualTooLarge"),
             Some(FailureReason::PerceptionWrong)
         );
+        // Jammed short of the depth: the socket did not seat either.
+        assert_eq!(
+            FailureReason::of_outcome("DepthNotReached"),
+            Some(FailureReason::NoEngagement)
+        );
         assert_eq!(FailureReason::of_outcome("Succeeded"), None);
         assert_eq!(FailureReason::of_outcome("Preempted"), None);
+        assert_eq!(FailureReason::of_outcome("NoSuchOutcome"), None);
+        // Every failure an Insert, Mate, Push or Disassemble can report has a reason.
+        for o in PrimitiveOutcome::ALL {
+            let name = serde_json::to_value(o).unwrap();
+            let reason = FailureReason::of_outcome(name.as_str().unwrap());
+            let benign = matches!(o, PrimitiveOutcome::Succeeded | PrimitiveOutcome::Preempted);
+            assert_eq!(reason.is_none(), benign, "{o:?}");
+        }
     }
 
     #[test]
