@@ -2,11 +2,11 @@
 //!
 //! `tau = J^T (K e + Ki int(e) - D (v - v_ref) + f_ff) + g(q) + N (Kn (q_n - q) - Dn qd)`: a
 //! spring-damper pulls the tool frame to its target pose, bounded integrals of the position
-//! and of the tilt error remove what the model does not know (joint friction, the tool's
-//! exact mass and centre of mass: without the tilt integral the 80 Nm/rad rotational spring
-//! leaves the tool 3 deg off the bolt axis at some poses, and the wrist camera then sees the
-//! head 1.5 mm off the tool axis after every Mate), gravity is compensated from the model,
-//! and the one
+//! and of the tilt error remove what the model does not know (above all the joints' Coulomb
+//! friction: without the tilt integral the 80 Nm/rad rotational spring stops up to 2.4 deg
+//! off the bolt axis at some poses, where the spring's torque no longer overcomes the
+//! joints' stiction, and the wrist camera then sees the head 1.5 mm off the tool axis after
+//! every Mate), gravity is compensated from the model, and the one
 //! redundant degree of freedom of the 7-DOF arm is kept near a posture through the null-space
 //! projector `N = I - J^T (J J^T)^-1 J`, so it never fights the task. Stiffness is what a
 //! contact task needs: compliant enough to touch a bolt head without hurting anyone, stiff
@@ -107,8 +107,8 @@ pub struct CartesianImpedance {
     /// Integral of the position error along the target frame's axes, m s.
     integral: Vector3<f64>,
     /// Torque of the orientation integral about the target frame's axes, Nm. Kept from goal
-    /// to goal: what it compensates is the tool's model error, which moves slowly with the
-    /// pose; a safety stop or a failed goal clears it.
+    /// to goal, so a new goal does not start by letting go of the torque that held the last
+    /// one's tilt against the joints' friction; a safety stop or a failed goal clears it.
     integral_torque: Vector3<f64>,
 }
 

@@ -101,11 +101,20 @@ fn the_tool_reaches_a_hover_pose_above_the_bolt_and_holds_it() {
 }
 
 /// The tool's tilt off the vertical, deg, after moving from the pack scenario's start to
-/// 50 mm above bolt `bolt` and holding there for 3 s with `gains`.
-fn tilt_after_holding_above(bolt: usize, gains: ImpedanceGains) -> f64 {
+/// 50 mm above bolt `bolt` and holding there for 3 s with `gains`; with `joint_friction`
+/// false the simulated joints have none (the URDF's Coulomb friction set to zero).
+fn tilt_after_holding_above(bolt: usize, gains: ImpedanceGains, joint_friction: bool) -> f64 {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     let scenario = Scenario::from_file(&root.join("sim/scenarios/pack.toml")).expect("scenario");
-    let mut world = World::from_scenario(&scenario, 1).expect("world");
+    let mut arm =
+        sim::urdf_load::ArmModel::from_file(&scenario.urdf_path(), &scenario.load_options())
+            .expect("arm");
+    if !joint_friction {
+        for j in &mut arm.joints {
+            j.friction = 0.0;
+        }
+    }
+    let mut world = World::with_arm(&scenario, &arm, 1).expect("world");
     let model =
         RobotModel::load(root.join("sim/assets/xmate7.urdf"), Some("tool_tip")).expect("model");
     let limits = model.limits();
@@ -144,16 +153,24 @@ fn tilt_after_holding_above(bolt: usize, gains: ImpedanceGains) -> f64 {
 
 #[test]
 fn the_tilt_integral_keeps_the_tool_on_the_bolt_axis_where_the_spring_alone_does_not() {
+    let spring_alone = ImpedanceGains {
+        ki_rot: [0.0; 3],
+        ..ImpedanceGains::default()
+    };
     for bolt in [3, 5, 7] {
-        let with = tilt_after_holding_above(bolt, ImpedanceGains::default());
-        let without = tilt_after_holding_above(
-            bolt,
-            ImpedanceGains {
-                ki_rot: [0.0; 3],
-                ..ImpedanceGains::default()
-            },
+        let with = tilt_after_holding_above(bolt, ImpedanceGains::default(), true);
+        let without = tilt_after_holding_above(bolt, spring_alone, true);
+        // What the integral removes is the joints' Coulomb friction: without it the
+        // spring alone holds the axis, the controller's mass model being right.
+        let frictionless = tilt_after_holding_above(bolt, spring_alone, false);
+        eprintln!(
+            "bolt {bolt}: tilt {with:.2} deg with the integral, {without:.2} without, \
+             {frictionless:.2} without it on frictionless joints"
         );
-        eprintln!("bolt {bolt}: tilt {with:.2} deg with the integral, {without:.2} without");
+        assert!(
+            frictionless < 0.2,
+            "bolt {bolt}: {frictionless:.2} deg on frictionless joints"
+        );
         // At 50 mm above the head 1 deg of tilt is 0.9 mm of apparent offset to the wrist
         // camera: the aim tolerance is 1.5 mm.
         assert!(with < 0.8, "bolt {bolt}: {with:.2} deg with the integral");
