@@ -91,6 +91,7 @@ pub fn draw(path: &Path, chart: &Chart) -> Result<(), String> {
         .flat_map(|s| s.points.iter().map(|p| p.0))
         .fold(0.0_f64, f64::max);
     let x_range = -0.1..(x_max + 0.1).max(1.0);
+    let legend = legend_place(chart, &x_range);
     let root = BitMapBackend::new(path, (800, 500)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| fail(&e))?;
     let mut cc = ChartBuilder::on(&root)
@@ -98,7 +99,7 @@ pub fn draw(path: &Path, chart: &Chart) -> Result<(), String> {
         .x_label_area_size(45)
         .y_label_area_size(60)
         .caption(&chart.title, ("sans-serif", 22))
-        .build_cartesian_2d(x_range, chart.y_range.clone())
+        .build_cartesian_2d(x_range.clone(), chart.y_range.clone())
         .map_err(|e| fail(&e))?;
     cc.configure_mesh()
         .x_desc(chart.x_label.as_str())
@@ -125,7 +126,7 @@ pub fn draw(path: &Path, chart: &Chart) -> Result<(), String> {
         .map_err(|e| fail(&e))?;
     }
     cc.configure_series_labels()
-        .position(SeriesLabelPosition::LowerLeft)
+        .position(legend)
         .background_style(WHITE.mix(0.8))
         .border_style(BLACK)
         .label_font(("sans-serif", 15))
@@ -134,9 +135,91 @@ pub fn draw(path: &Path, chart: &Chart) -> Result<(), String> {
     root.present().map_err(|e| fail(&e))
 }
 
+/// Where the legend hides the least of the lines: of the plot's corners and the middles of
+/// its sides, the place whose legend-sized box (a third of the width, a fifth of the height)
+/// the fewest points along the lines fall into; the first such place in the order below.
+fn legend_place(chart: &Chart, x_range: &std::ops::Range<f64>) -> SeriesLabelPosition {
+    use SeriesLabelPosition::*;
+    // (place, x range and y range of its box, as fractions of the plot area)
+    const PLACES: [(SeriesLabelPosition, [f64; 2], [f64; 2]); 6] = [
+        (LowerRight, [0.67, 1.0], [0.0, 0.2]),
+        (MiddleRight, [0.67, 1.0], [0.4, 0.6]),
+        (UpperRight, [0.67, 1.0], [0.8, 1.0]),
+        (LowerLeft, [0.0, 0.33], [0.0, 0.2]),
+        (MiddleLeft, [0.0, 0.33], [0.4, 0.6]),
+        (UpperLeft, [0.0, 0.33], [0.8, 1.0]),
+    ];
+    let unit = |v: f64, r: &std::ops::Range<f64>| (v - r.start) / (r.end - r.start);
+    // Ten samples along every segment of every line, in plot fractions.
+    let samples: Vec<(f64, f64)> = chart
+        .series
+        .iter()
+        .flat_map(|s| s.points.windows(2))
+        .flat_map(|w| {
+            (0..=10).map(move |k| {
+                let t = k as f64 / 10.0;
+                (
+                    w[0].0 + t * (w[1].0 - w[0].0),
+                    w[0].1 + t * (w[1].1 - w[0].1),
+                )
+            })
+        })
+        .chain(chart.series.iter().flat_map(|s| s.points.iter().copied()))
+        .map(|(x, y)| (unit(x, x_range), unit(y, &chart.y_range)))
+        .collect();
+    let hidden = |bx: [f64; 2], by: [f64; 2]| {
+        samples
+            .iter()
+            .filter(|(x, y)| (bx[0]..=bx[1]).contains(x) && (by[0]..=by[1]).contains(y))
+            .count()
+    };
+    PLACES
+        .iter()
+        .min_by_key(|(_, bx, by)| hidden(*bx, *by))
+        .map_or(LowerRight, |(place, _, _)| place.clone())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_legend_goes_where_no_line_runs() {
+        let chart = |series: Vec<Vec<(f64, f64)>>| Chart {
+            title: String::new(),
+            x_label: String::new(),
+            y_label: String::new(),
+            y_range: 0.0..105.0,
+            series: series
+                .into_iter()
+                .map(|points| Series {
+                    label: "s".into(),
+                    points,
+                })
+                .collect(),
+        };
+        let sigmas = [0.0, 0.5, 1.0, 2.0, 3.0, 4.0, 5.0];
+        let line = |ys: [f64; 7]| sigmas.iter().copied().zip(ys).collect::<Vec<_>>();
+        let x = -0.1..5.1;
+        // Figure 6 (b): one method at 100 %, the other low at first and rising to 37 %.
+        let with_obstacles = chart(vec![
+            line([100.0; 7]),
+            line([14.2, 0.8, 3.0, 8.8, 16.0, 27.3, 37.2]),
+        ]);
+        assert!(matches!(
+            legend_place(&with_obstacles, &x),
+            SeriesLabelPosition::MiddleRight
+        ));
+        // Figure 6 (a): the other falls from 100 % to 4.5 %: the lower right is taken.
+        let without = chart(vec![
+            line([100.0; 7]),
+            line([100.0, 99.8, 76.8, 29.0, 14.0, 8.5, 4.5]),
+        ]);
+        assert!(!matches!(
+            legend_place(&without, &x),
+            SeriesLabelPosition::LowerRight | SeriesLabelPosition::UpperRight
+        ));
+    }
 
     #[test]
     fn a_chart_is_a_png_or_a_named_reason() {
