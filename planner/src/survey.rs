@@ -57,39 +57,32 @@ pub fn refine(task: &mut TaskSpec, answer: &CoarseBolts) -> SurveyUse {
             .map(|s| if s.is_finite() && s > 0.0 { s * s } else { 0.0 }),
     ));
     let heads = answer.bolts();
-    let mut pairs: Vec<(f64, usize, usize)> = Vec::new();
+    // (squared Mahalanobis distance, bolt, head, fused position) of every consistent pair.
+    let mut pairs: Vec<(f64, usize, usize, [f64; 3])> = Vec::new();
     for (i, b) in task.bolts().iter().enumerate() {
         for (j, h) in heads.iter().enumerate() {
             let xy = (h.position[0] - b.position[0]).hypot(h.position[1] - b.position[1]);
-            if let Some((d2, _)) = fuse(&b.position, &prior, &h.position, &h.covariance)
-                && xy < MAX_GATE_M
+            if xy < MAX_GATE_M
+                && let Some((d2, fused)) = fuse(&b.position, &prior, &h.position, &h.covariance)
                 && d2 < GATE_CHI2
             {
-                pairs.push((d2, i, j));
+                pairs.push((d2, i, j, fused));
             }
         }
     }
     pairs.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
-    let mut bolt_of_head = vec![None; heads.len()];
-    let mut head_of_bolt = vec![None; n];
-    for (_, i, j) in pairs {
-        if head_of_bolt[i].is_none() && bolt_of_head[j].is_none() {
-            head_of_bolt[i] = Some(j);
-            bolt_of_head[j] = Some(i);
+    let mut head_taken = vec![false; heads.len()];
+    let mut fused_of_bolt: Vec<Option<[f64; 3]>> = vec![None; n];
+    for (_, i, j, fused) in pairs {
+        if fused_of_bolt[i].is_none() && !head_taken[j] {
+            fused_of_bolt[i] = Some(fused);
+            head_taken[j] = true;
         }
     }
-    for (i, matched) in head_of_bolt.iter().enumerate() {
+    for (i, fused) in fused_of_bolt.into_iter().enumerate() {
         let bolt = &mut task.bolts[i];
-        let fused = matched.and_then(|j| {
-            fuse(
-                &bolt.position,
-                &prior,
-                &heads[j].position,
-                &heads[j].covariance,
-            )
-        });
         match fused {
-            Some((_, position)) => {
+            Some(position) => {
                 let moved = distance(&bolt.position, &position);
                 bolt.position = position;
                 used.refined.push((i as u32, moved));
@@ -98,7 +91,7 @@ pub fn refine(task: &mut TaskSpec, answer: &CoarseBolts) -> SurveyUse {
             None => used.unseen.push(i as u32),
         }
     }
-    used.unmatched_heads = bolt_of_head.iter().filter(|b| b.is_none()).count();
+    used.unmatched_heads = head_taken.iter().filter(|&&t| !t).count();
     used
 }
 
