@@ -150,13 +150,13 @@ fn legend_place(chart: &Chart, x_range: &std::ops::Range<f64>) -> SeriesLabelPos
         (UpperLeft, [0.0, 0.33], [0.8, 1.0]),
     ];
     let unit = |v: f64, r: &std::ops::Range<f64>| (v - r.start) / (r.end - r.start);
-    // Ten samples along every segment of every line, in plot fractions.
+    // Every point, and nine more along each segment of each line, in plot fractions.
     let samples: Vec<(f64, f64)> = chart
         .series
         .iter()
         .flat_map(|s| s.points.windows(2))
         .flat_map(|w| {
-            (0..=10).map(move |k| {
+            (1..10).map(move |k| {
                 let t = k as f64 / 10.0;
                 (
                     w[0].0 + t * (w[1].0 - w[0].0),
