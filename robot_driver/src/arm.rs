@@ -10,7 +10,7 @@
 //! one stops there. There is no contact with anything: the cell is empty space.
 
 use nalgebra::Cholesky;
-use rt_controller::model::{JointVector, MassMatrix, RobotModel};
+use robot_model::{JointVector, MassMatrix, RobotModel};
 use shared_types::NUM_JOINTS;
 
 /// The step, s.
@@ -140,8 +140,8 @@ mod tests {
     use super::*;
 
     fn arm() -> ModelArm {
-        let urdf = concat!(env!("CARGO_MANIFEST_DIR"), "/../sim/assets/xmate7.urdf");
-        let model = RobotModel::load(urdf, Some("tool_tip")).unwrap();
+        let model =
+            RobotModel::from_source(&robot_model::UrdfSource::Builtin, Some("tool_tip")).unwrap();
         ModelArm::new(
             model,
             [0.0, 0.5252, 0.0, 1.5316, 0.0, 1.0848, 0.0],

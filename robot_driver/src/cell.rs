@@ -7,6 +7,7 @@
 
 use std::path::{Path, PathBuf};
 
+use robot_model::UrdfSource;
 use serde::Deserialize;
 use shared_types::NUM_JOINTS;
 
@@ -47,8 +48,10 @@ pub enum CellError {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ArmSpec {
-    /// The URDF, relative to the cell file. The controller must be given the same file.
-    pub urdf: PathBuf,
+    /// The URDF, relative to the cell file; none: the built-in arm. The controller must be
+    /// given the same arm.
+    #[serde(default)]
+    pub urdf: Option<PathBuf>,
     /// The flange link: the F/T sensor's frame.
     #[serde(default = "default_flange")]
     pub flange_link: String,
@@ -197,10 +200,12 @@ fn default_max_range() -> f64 {
     2.0
 }
 
-/// The shipped cell file.
-pub fn default_path() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("cell.toml")
-}
+/// The shipped cell file (`robot_driver/cell.toml`), compiled in so that the driver needs no
+/// source tree.
+pub const BUILTIN_CELL: &str = include_str!("../cell.toml");
+
+/// The name the built-in cell goes by in errors and logs.
+pub const BUILTIN_CELL_NAME: &str = "cell.toml (built in)";
 
 impl Cell {
     /// Reads and checks the cell file at `path`.
@@ -214,6 +219,16 @@ impl Cell {
         }
     }
 
+    /// The built-in cell ([`BUILTIN_CELL`]).
+    pub fn builtin() -> Result<Self, CellError> {
+        Self::from_str(BUILTIN_CELL, Path::new(BUILTIN_CELL_NAME))
+    }
+
+    /// The cell file at `path`, or the built-in cell for `None` (a `--cell` option).
+    pub fn from_option(path: Option<&Path>) -> Result<Self, CellError> {
+        path.map_or_else(Self::builtin, Self::from_file)
+    }
+
     /// Parses `text`; `path` names it in errors and anchors its relative paths.
     pub fn from_str(text: &str, path: &Path) -> Result<Self, CellError> {
         let mut cell: Cell = toml::from_str(text).map_err(|e| CellError::Parse {
@@ -225,10 +240,15 @@ impl Cell {
         Ok(cell)
     }
 
-    /// The URDF's path, resolved against the cell file's folder.
-    pub fn urdf_path(&self) -> PathBuf {
-        let dir = self.source.parent().unwrap_or(Path::new("."));
-        dir.join(&self.arm.urdf)
+    /// The arm: the URDF file resolved against the cell file's folder, or the built-in arm.
+    pub fn urdf_source(&self) -> UrdfSource {
+        match &self.arm.urdf {
+            None => UrdfSource::Builtin,
+            Some(urdf) => {
+                let dir = self.source.parent().unwrap_or(Path::new("."));
+                UrdfSource::File(dir.join(urdf))
+            }
+        }
     }
 
     /// Ticks between camera frames.
@@ -324,14 +344,26 @@ mod tests {
 
     #[test]
     fn the_shipped_cell_reads() {
-        let cell = Cell::from_file(&default_path()).unwrap();
+        let cell = Cell::builtin().unwrap();
         assert_eq!(cell.camera_period_ticks(), 33);
-        assert!(cell.urdf_path().is_file(), "{}", cell.urdf_path().display());
+        assert_eq!(cell.urdf_source(), UrdfSource::Builtin);
+        let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("cell.toml");
+        assert_eq!(std::fs::read_to_string(file).unwrap(), BUILTIN_CELL);
+    }
+
+    #[test]
+    fn a_urdf_is_found_beside_the_cell_file() {
+        let text = BUILTIN_CELL.replace("[arm]\n", "[arm]\nurdf = \"arms/a.urdf\"\n");
+        let cell = Cell::from_str(&text, Path::new("/cells/lab.toml")).unwrap();
+        assert_eq!(
+            cell.urdf_source(),
+            UrdfSource::File(PathBuf::from("/cells/arms/a.urdf"))
+        );
     }
 
     #[test]
     fn bad_values_name_their_key() {
-        let text = std::fs::read_to_string(default_path()).unwrap();
+        let text = BUILTIN_CELL;
         let broken = text.replace("max_torque_nm = 30.0", "max_torque_nm = -1.0");
         let e = Cell::from_str(&broken, Path::new("cell.toml")).unwrap_err();
         assert!(e.to_string().contains("[tool] max_torque_nm"), "{e}");

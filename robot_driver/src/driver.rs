@@ -1,8 +1,8 @@
 //! The model driver: the cell's arm, spindle and cameras behind [`RobotHardware`].
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use robot_model::{FrameId, ModelError, RobotModel};
 use robot_side::RobotHardware;
-use rt_controller::model::{FrameId, ModelError, RobotModel};
 use services::ProcessReport;
 use services::process::BodyError;
 use shared_types::{
@@ -50,14 +50,14 @@ pub struct ModelDriver {
 impl ModelDriver {
     /// The driver of `cell`, at rest at the cell's initial joint positions.
     pub fn new(cell: Cell) -> Result<Self, DriverError> {
-        let urdf = cell.urdf_path();
-        let model = RobotModel::load(&urdf, None)?;
+        let urdf = cell.urdf_source();
+        let model = RobotModel::from_source(&urdf, None)?;
         let link = |what: &'static str, name: &str| {
             model.frame_id(name).ok_or_else(|| DriverError::NoLink {
                 cell: cell.source.display().to_string(),
                 what,
                 link: name.to_owned(),
-                urdf: urdf.display().to_string(),
+                urdf: urdf.to_string(),
             })
         };
         let flange = link("flange", &cell.arm.flange_link)?;
@@ -88,7 +88,7 @@ impl ModelDriver {
     }
 
     /// What the flange sensor reads with nothing touching the tool: its weight, flange frame.
-    fn flange_wrench(&self, poses: &rt_controller::model::LinkPoses) -> [f64; 6] {
+    fn flange_wrench(&self, poses: &robot_model::LinkPoses) -> [f64; 6] {
         let model = self.arm.model();
         let Some(flange) = model.frame_pose(poses, self.flange) else {
             return [0.0; 6];
@@ -180,10 +180,9 @@ impl RobotHardware for ModelDriver {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::cell::default_path;
 
     fn driver() -> ModelDriver {
-        ModelDriver::new(Cell::from_file(&default_path()).unwrap()).unwrap()
+        ModelDriver::new(Cell::builtin().unwrap()).unwrap()
     }
 
     #[test]

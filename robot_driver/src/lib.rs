@@ -2,7 +2,7 @@
 //! from.
 //!
 //! It integrates the URDF's rigid-body dynamics (the controller's own model:
-//! [`rt_controller::model::RobotModel`]) on its own 1 kHz clock, with an unloaded nutrunner
+//! [`robot_model::RobotModel`]) on its own 1 kHz clock, with an unloaded nutrunner
 //! spindle, and renders depth frames of a flat background plane, all described by a cell file
 //! ([`cell`]). The bus side, the clock, deadlines, hold, brake, refusal and saturation are the
 //! shared real-time loop's ([`robot_side::realtime`]), as they would be in a driver for a real

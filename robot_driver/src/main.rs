@@ -17,9 +17,10 @@ use services::ProcessArgs;
 struct Cli {
     #[command(flatten)]
     common: ProcessArgs,
-    /// The cell file: arm URDF and start pose, tool, cameras, background plane, task.
-    #[arg(long, default_value_os_t = robot_driver::cell::default_path())]
-    cell: PathBuf,
+    /// The cell file: arm URDF and start pose, tool, cameras, background plane, task
+    /// (default: the built-in cell, `robot_driver/cell.toml`).
+    #[arg(long)]
+    cell: Option<PathBuf>,
     /// Length (default: the cell's), peers, start-up bound.
     #[command(flatten)]
     episode: EpisodeArgs,
@@ -30,7 +31,7 @@ struct Cli {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    let cell = match Cell::from_file(&cli.cell) {
+    let cell = match Cell::from_option(cli.cell.as_deref()) {
         Ok(c) => c,
         Err(e) => {
             eprintln!("robot_driver: {e}");

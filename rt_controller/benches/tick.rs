@@ -25,8 +25,8 @@ use std::time::{Duration, Instant};
 
 use criterion::Criterion;
 use hdrhistogram::Histogram;
+use robot_model::{JointVector, RobotModel};
 use rt_controller::controller::Controller;
-use rt_controller::model::{JointVector, RobotModel};
 use shared_types::primitive_params::ApproachParams;
 use shared_types::{
     Header, JointCommand, NUM_JOINTS, Pose, PrimitiveGoal, PrimitiveKind, RobotState,

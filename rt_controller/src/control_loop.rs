@@ -13,7 +13,7 @@ use services::process::{BodyError, ProcessContext};
 use services::{EpisodeFollower, LatencyHistogram, topics};
 
 use crate::controller::Controller;
-use crate::model::RobotModel;
+use robot_model::RobotModel;
 
 /// Longest sleep between checks for a stop request or the end of the episode.
 const WAIT_SLICE: Duration = Duration::from_millis(50);

@@ -10,10 +10,10 @@ use shared_types::{
     PrimitiveResult, RobotState,
 };
 
-use crate::model::{JointVector, RobotModel};
 use crate::primitives::runner::PrimitiveRunner;
 use crate::primitives::{PoseHistory, Tick};
 use crate::safety::{SafetyLayer, SafetyLimits};
+use robot_model::{JointVector, RobotModel};
 
 /// The controller's tick length, s (the robot side's rate is 1 kHz).
 pub const DT: f64 = 1e-3;

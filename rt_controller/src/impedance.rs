@@ -19,7 +19,7 @@
 
 use nalgebra::{Isometry3, SMatrix, UnitQuaternion, Vector3, Vector6};
 
-use crate::model::{JointVector, LinkPoses, RobotModel};
+use robot_model::{JointVector, LinkPoses, RobotModel};
 
 /// Gains of the law.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -5,7 +5,7 @@ use std::process::ExitCode;
 use std::time::Duration;
 
 use clap::{Parser, Subcommand};
-use rt_controller::model::cli::{ModelArgs, run as run_model};
+use robot_model::cli::{ModelArgs, run as run_model};
 use services::ProcessArgs;
 
 /// Answers every robot state with a joint command of the same tick.
@@ -23,9 +23,10 @@ struct Cli {
     /// Longest wait for the robot side to appear at start-up, ms.
     #[arg(long, default_value_t = 10_000)]
     startup_timeout_ms: u64,
-    /// The arm's URDF (the robot side must simulate or be this arm).
-    #[arg(long, default_value = concat!(env!("CARGO_MANIFEST_DIR"), "/../sim/assets/xmate7.urdf"))]
-    urdf: std::path::PathBuf,
+    /// The arm's URDF (the robot side must simulate or be this arm); default: the built-in
+    /// arm.
+    #[arg(long)]
+    urdf: Option<std::path::PathBuf>,
     /// The URDF link the primitives servo: the socket mouth, z along the spindle.
     #[arg(long, default_value = "tool_tip")]
     tip: String,
@@ -53,7 +54,8 @@ fn main() -> ExitCode {
     }
     let startup = Duration::from_millis(cli.startup_timeout_ms);
     services::process::run("rt_controller", &cli.common, |ctx| {
-        let model = rt_controller::model::RobotModel::load(&cli.urdf, Some(&cli.tip))?;
+        let source = robot_model::UrdfSource::from_option(cli.urdf.as_deref());
+        let model = robot_model::RobotModel::from_source(&source, Some(&cli.tip))?;
         rt_controller::control_loop::run(ctx, &model, cli.common.peer_timeout(), startup)
     })
 }

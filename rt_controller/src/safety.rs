@@ -61,7 +61,7 @@ impl SafetyLimits {
     /// applied once per tick `dt` is stable only while `d dt / I < 2`, and the distal joints
     /// of an arm carry very little inertia (the last one mostly the tool's roll). Half the
     /// velocity is taken out per tick at most.
-    pub fn from_model(model: &crate::model::RobotModel, q: &crate::model::JointVector) -> Self {
+    pub fn from_model(model: &robot_model::RobotModel, q: &robot_model::JointVector) -> Self {
         let l = model.limits();
         let mut limits = Self::from_drives(l.effort.into(), l.velocity.into());
         let m = model.mass_matrix(&model.link_poses(q));

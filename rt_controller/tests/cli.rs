@@ -5,8 +5,8 @@ mod common;
 use std::process::Command;
 
 use common::{max_abs, xmate};
-use rt_controller::model::JointVector;
-use rt_controller::model::report::ModelReport;
+use robot_model::JointVector;
+use robot_model::report::ModelReport;
 
 fn model_cmd(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_rt_controller"))

@@ -4,8 +4,8 @@
 use std::path::Path;
 
 use nalgebra::{Isometry3, Translation3};
+use robot_model::{JointVector, RobotModel};
 use rt_controller::impedance::{CartesianImpedance, ImpedanceGains};
-use rt_controller::model::{JointVector, RobotModel};
 use rt_controller::safety::{SafetyLayer, SafetyLimits, SpindleDuty};
 use rt_controller::trajectory::{CartesianTrajectory, MotionLimits};
 use shared_types::{JointCommand, NUM_JOINTS};

@@ -9,12 +9,12 @@
 //! from glibc's per-thread cache: no lock, no system call.
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::cell::Cell;
 use std::time::Duration;
 
 use iceoryx2::prelude::*;
+use robot_model::RobotModel;
 use rt_controller::controller::Controller;
-use rt_controller::model::RobotModel;
 use services::{Instance, LatencyHistogram, Participant, topics};
 use shared_types::primitive_params::ApproachParams;
 use shared_types::{Header, NUM_JOINTS, Pose, PrimitiveGoal, PrimitiveKind, RobotState};
@@ -22,12 +22,21 @@ use system_tests::unique_instance;
 
 struct Counting;
 
-static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
+thread_local! {
+    /// Allocations made by this thread. Per thread, so tests that run side by side in one
+    /// process (`cargo test`) do not count each other's allocations.
+    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
+}
+
+fn count() {
+    // `try_with`: the thread-local may already be gone while a thread shuts down.
+    let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
+}
 
 // SAFETY: forwards to the system allocator, only counting calls.
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        count();
         // SAFETY: same contract as the caller's.
         unsafe { System.alloc(layout) }
     }
@@ -36,7 +45,7 @@ unsafe impl GlobalAlloc for Counting {
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        count();
         // SAFETY: same contract as the caller's.
         unsafe { System.realloc(ptr, layout, new_size) }
     }
@@ -46,9 +55,9 @@ unsafe impl GlobalAlloc for Counting {
 static GLOBAL: Counting = Counting;
 
 fn allocations_during(f: impl FnOnce()) -> u64 {
-    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    let before = ALLOCATIONS.with(Cell::get);
     f();
-    ALLOCATIONS.load(Ordering::Relaxed) - before
+    ALLOCATIONS.with(Cell::get) - before
 }
 
 #[test]
@@ -104,8 +113,8 @@ fn ten_thousand_ticks_of_send_receive_and_control_allocate_nothing_of_their_own(
     let cmd_rx = robot.receiver(&topics::ROBOT_COMMAND).unwrap();
     let state_rx = controller.receiver(&topics::ROBOT_STATE).unwrap();
     let mut cmd_tx = controller.sender(&topics::ROBOT_COMMAND).unwrap();
-    let urdf = concat!(env!("CARGO_MANIFEST_DIR"), "/../sim/assets/xmate7.urdf");
-    let model = RobotModel::load(urdf, Some("tool_tip")).unwrap();
+    let model =
+        RobotModel::from_source(&robot_model::UrdfSource::Builtin, Some("tool_tip")).unwrap();
     let mut controller = Controller::new(model);
     let q0 = [0.0, 0.5252, 0.0, 1.5316, 0.0, 1.0848, 0.0];
     // A goal arrives half-way through the measured ticks: starting it allocates nothing.

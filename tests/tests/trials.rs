@@ -75,6 +75,8 @@ fn charts_as_reported(dir: &std::path::Path, names: &[&str]) {
     let report = std::fs::read_to_string(dir.join("report.md")).expect("report.md");
     if report.contains("Charts not drawn: ") {
         assert!(report.contains("font"), "{report}");
+        // CI installs the font (.ci/run): there a chart not drawn is a failure.
+        assert!(std::env::var_os("CI").is_none(), "{report}");
         return;
     }
     for name in names {

@@ -22,8 +22,8 @@ use super::mate::Mate;
 use super::push::Push;
 use super::{Action, Progress, Tick, isometry};
 use crate::impedance::{CartesianImpedance, ImpedanceGains, TaskTarget};
-use crate::model::{JointVector, LinkPoses, RobotModel};
 use crate::safety::SpindleDuty;
+use robot_model::{JointVector, LinkPoses, RobotModel};
 
 /// Ticks between feedback messages of the running goal.
 pub const FEEDBACK_EVERY: u64 = 10;

@@ -1,67 +1,22 @@
-//! Shared helpers of the integration tests: asset paths, fixed-seed joint samples, finite
-//! differences.
+//! Shared helpers of the controller's integration tests: the shipped arm, and an episode in
+//! the simulator's world.
 #![allow(dead_code)]
 
 use std::path::PathBuf;
 
-use rt_controller::model::{JointVector, RobotModel};
-
-pub fn asset(rel: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(rel)
-}
+use robot_model::RobotModel;
 
 pub fn xmate_path() -> PathBuf {
-    asset("../sim/assets/xmate7.urdf")
-}
-
-pub fn ros_path() -> PathBuf {
-    asset("tests/data/xmate7_ros.urdf")
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../sim/assets/xmate7.urdf")
 }
 
 pub fn xmate(tip: Option<&str>) -> RobotModel {
     RobotModel::load(xmate_path(), tip).expect("sim/assets/xmate7.urdf loads")
 }
 
-/// A fixed-seed generator, so every run tests the same configurations.
-pub struct Lcg(pub u64);
-
-impl Lcg {
-    pub fn unit(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6_364_136_223_846_793_005)
-            .wrapping_add(1_442_695_040_888_963_407);
-        ((self.0 >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-    }
-
-    pub fn joints(&mut self, scale: f64) -> JointVector {
-        JointVector::from_fn(|_, _| self.unit() * scale)
-    }
-}
-
-/// `count` joint positions spread over (most of) the joint ranges, plus the zero position.
-pub fn sample_configurations(model: &RobotModel, count: usize) -> Vec<JointVector> {
-    let mut rng = Lcg(0x00C0_FFEE);
-    let lim = model.limits();
-    let mut out = vec![JointVector::zeros()];
-    for _ in 0..count {
-        out.push(JointVector::from_fn(|i, _| {
-            let mid = 0.5 * (lim.position_lower[i] + lim.position_upper[i]);
-            let half = 0.5 * (lim.position_upper[i] - lim.position_lower[i]);
-            mid + 0.9 * half * rng.unit()
-        }));
-    }
-    out
-}
-
-pub fn unit(i: usize) -> JointVector {
-    let mut e = JointVector::zeros();
-    e[i] = 1.0;
-    e
-}
-
 /// Largest absolute entry of a difference.
 pub fn max_abs<I: IntoIterator<Item = f64>>(values: I) -> f64 {
     values.into_iter().fold(0.0, |m, v| m.max(v.abs()))
 }
+
 pub mod sim_episode;

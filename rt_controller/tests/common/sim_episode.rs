@@ -5,8 +5,8 @@
 use std::path::Path;
 
 use nalgebra::{Isometry3, Point3};
+use robot_model::RobotModel;
 use rt_controller::controller::Controller;
-use rt_controller::model::RobotModel;
 use rt_controller::primitives::isometry;
 use rt_controller::safety::SpindleDuty;
 use shared_types::{

@@ -6,7 +6,7 @@
 use std::path::Path;
 use std::time::Duration;
 
-use rt_controller::model::{JointVector, RobotModel};
+use robot_model::{JointVector, RobotModel};
 use services::clock::monotonic_ns;
 use services::{Instance, Participant, Receiver, Sender, ShutdownFlag, topics};
 use shared_types::{JointCommand, NUM_JOINTS, RobotState, SimControl};

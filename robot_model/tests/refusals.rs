@@ -3,7 +3,7 @@
 mod common;
 
 use common::xmate_path;
-use rt_controller::model::{ModelError, RobotModel};
+use robot_model::{ModelError, RobotModel};
 
 fn clean_text() -> String {
     std::fs::read_to_string(xmate_path()).expect("asset readable")

@@ -5,7 +5,7 @@ mod common;
 
 use common::xmate_path;
 use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
-use rt_controller::model::RigidInertia;
+use robot_model::RigidInertia;
 
 /// Mass properties of one primitive of unit density, centred on its own frame.
 fn primitive(geometry: &urdf_rs::Geometry) -> (f64, Matrix3<f64>) {
@@ -114,9 +114,8 @@ fn stated_limits_and_masses() {
     let total: f64 = robot.links.iter().map(|l| l.inertial.mass.value).sum();
     assert!((20.0..=25.0).contains(&total), "total mass {total}");
     // The tool: 1.5 kg, 0.25 m along the flange z axis.
-    let tip = model.tip_pose(&rt_controller::model::JointVector::zeros());
-    let flange =
-        common::xmate(Some("flange")).tip_pose(&rt_controller::model::JointVector::zeros());
+    let tip = model.tip_pose(&robot_model::JointVector::zeros());
+    let flange = common::xmate(Some("flange")).tip_pose(&robot_model::JointVector::zeros());
     assert!(
         ((flange.inverse() * tip).translation.vector - Vector3::new(0.0, 0.0, 0.25)).norm() < 1e-15
     );

@@ -4,12 +4,12 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::Vector3;
 
-use crate::model::chain::{ChainDescription, FrameAttachment, KinematicChain, build_chain};
-use crate::model::error::ModelError;
-use crate::model::inertia::RigidInertia;
-use crate::model::limits::JointLimits;
-use crate::model::urdf_load::{parse_urdf, read_urdf_file};
-use crate::model::{DOF, JointKind};
+use crate::chain::{ChainDescription, FrameAttachment, KinematicChain, build_chain};
+use crate::error::ModelError;
+use crate::inertia::RigidInertia;
+use crate::limits::JointLimits;
+use crate::urdf_load::{parse_urdf, read_urdf_file};
+use crate::{DOF, JointKind};
 
 /// Standard gravity pointing down the base z axis, m/s^2.
 pub const DEFAULT_GRAVITY: [f64; 3] = [0.0, 0.0, -9.81];

@@ -8,15 +8,15 @@
 
 use std::path::PathBuf;
 
-use crate::model::report::{ModelReport, parse_joint_list};
-use crate::model::{JointVector, RobotModel};
+use crate::report::{ModelReport, parse_joint_list};
+use crate::{JointVector, RobotModel, UrdfSource};
 
 /// Kinematics and dynamics of a 7-DOF URDF arm.
 #[derive(clap::Args, Debug)]
 pub struct ModelArgs {
-    /// The URDF file.
+    /// The URDF file (default: the built-in arm).
     #[arg(long)]
-    pub urdf: PathBuf,
+    pub urdf: Option<PathBuf>,
     /// Tip link (default: the last link of the 7-joint chain).
     #[arg(long)]
     pub tip: Option<String>,
@@ -40,9 +40,10 @@ pub struct ModelArgs {
 
 /// Runs the command; the JSON to print, or the error message.
 pub fn run(args: &ModelArgs) -> Result<String, String> {
-    let model = RobotModel::load(&args.urdf, args.tip.as_deref()).map_err(|e| e.to_string())?;
+    let source = UrdfSource::from_option(args.urdf.as_deref());
+    let model = RobotModel::from_source(&source, args.tip.as_deref()).map_err(|e| e.to_string())?;
     if args.bench {
-        let report = crate::model::bench::run(&model, args.iterations);
+        let report = crate::bench::run(&model, args.iterations);
         return serde_json::to_string_pretty(&report).map_err(|e| e.to_string());
     }
     let q = match &args.q {

@@ -6,4 +6,4 @@ cd "$(dirname "$0")/.."
 python3 -m venv .venv-pin
 .venv-pin/bin/pip install --quiet pin==4.1.0
 .venv-pin/bin/python -c 'import pinocchio; print("pinocchio", pinocchio.__version__)'
-echo "now: PINOCCHIO_PYTHON=$PWD/.venv-pin/bin/python cargo nextest run --release -p rt_controller --test pinocchio"
+echo "now: PINOCCHIO_PYTHON=$PWD/.venv-pin/bin/python cargo test --release -p robot_model --test pinocchio"

@@ -4,7 +4,7 @@ mod common;
 
 use common::{max_abs, sample_configurations, unit, xmate};
 use nalgebra::{Matrix3, Vector3};
-use rt_controller::model::JointVector;
+use robot_model::JointVector;
 
 const H: f64 = 1e-6;
 

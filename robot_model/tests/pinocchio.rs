@@ -1,17 +1,17 @@
 //! Cross-check against Pinocchio (the reference rigid-body library) through
 //! `tests/pinocchio_check.py`, when `PINOCCHIO_PYTHON` names a python that has it
-//! (`pip install pin`). Without it the test prints "skipped: ..." and passes, so CI without
-//! Pinocchio stays green; run it with e.g.
-//! `PINOCCHIO_PYTHON=.venv-pin/bin/python cargo test -j1 --release --test pinocchio -- --nocapture`.
+//! (`pip install pin`). Without it the test prints "skipped: ..." and passes, unless `CI` is
+//! set: then it fails, since CI installs Pinocchio. Run it with e.g.
+//! `PINOCCHIO_PYTHON=robot_model/.venv-pin/bin/python cargo test --release -p robot_model --test pinocchio -- --nocapture`.
 
 mod common;
 
 use std::io::Write;
 use std::process::{Command, Stdio};
 
-use common::{Lcg, asset, sample_configurations};
-use rt_controller::model::report::ModelReport;
-use rt_controller::model::{JointVector, RobotModel};
+use common::{SeededJoints, asset, sample_configurations};
+use robot_model::report::ModelReport;
+use robot_model::{JointVector, RobotModel};
 
 const TOLERANCE: f64 = 1e-9;
 
@@ -34,13 +34,15 @@ fn flat(r: &ModelReport) -> Vec<(&'static str, Vec<f64>)> {
 #[test]
 fn matches_pinocchio() {
     let Some(python) = std::env::var_os("PINOCCHIO_PYTHON") else {
-        println!(
-            "skipped: PINOCCHIO_PYTHON is not set (point it at a python with `pip install pin`)"
-        );
+        let missing = "PINOCCHIO_PYTHON is not set (`bash robot_model/tests/setup_pinocchio.sh` \
+                       installs Pinocchio and prints the value)";
+        // Under CI the reference must be there: a missing tool is a failure, not a pass.
+        assert!(std::env::var_os("CI").is_none(), "{missing}");
+        println!("skipped: {missing}");
         return;
     };
     let script = asset("tests/pinocchio_check.py");
-    let mut rng = Lcg(99);
+    let mut rng = SeededJoints::new(99);
     let mut worst = 0.0f64;
     let mut compared = 0usize;
     for urdf in ["../sim/assets/xmate7.urdf", "tests/data/xmate7_ros.urdf"] {

@@ -10,13 +10,13 @@
 //! - `mass_matrix`: the composite-rigid-body algorithm (CRBA), `M_ij = S_i^T I^c_j S_j` for
 //!   `i <= j`, with spatial inertias about the base origin.
 //!
-//! None of them include joint damping or friction (see [`crate::model::JointLimits`]).
+//! None of them include joint damping or friction (see [`crate::JointLimits`]).
 
 use nalgebra::{Cholesky, Matrix3, Matrix6, Vector3};
 
-use crate::model::kinematics::LinkPoses;
-use crate::model::robot_model::RobotModel;
-use crate::model::{DOF, Jacobian, JointKind, JointVector, MassMatrix};
+use crate::RobotModel;
+use crate::kinematics::LinkPoses;
+use crate::{DOF, Jacobian, JointKind, JointVector, MassMatrix};
 
 /// One body's mass properties in base-frame axes, for one configuration.
 #[derive(Clone, Copy)]
@@ -155,7 +155,7 @@ impl RobotModel {
             let b = &bodies[j];
             mass += b.mass;
             first += b.com * b.mass;
-            rot += b.inertia + crate::model::inertia::parallel_axis(b.mass, &b.com);
+            rot += b.inertia + crate::inertia::parallel_axis(b.mass, &b.com);
             let (w, v) = motion(b, self.chain.kinds[j]);
             // Spatial momentum of the composite body j.. moving with joint j at unit speed.
             let angular = rot * w + first.cross(&v);

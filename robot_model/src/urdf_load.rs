@@ -13,7 +13,7 @@
 
 use std::path::Path;
 
-use crate::model::error::ModelError;
+use crate::error::ModelError;
 
 /// Reads and parses the URDF file at `path`.
 pub(crate) fn read_urdf_file(path: &Path) -> Result<urdf_rs::Robot, ModelError> {

@@ -7,7 +7,7 @@
 `--batch` reads a JSON list of {"q": [...], "qd": [...], "qdd": [...]} (qd/qdd optional) and
 prints a JSON list of reports. Needs `pip install pin` (the PyPI name of Pinocchio).
 
-Conventions (the same as rt_controller::model's):
+Conventions (the same as robot_model's):
 - base frame = Pinocchio's world frame = the URDF root link frame;
 - `position`, `rotation` (3 rows of 3) = data.oMf[tip];
 - `jacobian` = getFrameJacobian(..., LOCAL_WORLD_ALIGNED): at the tip frame's origin, in

@@ -5,8 +5,8 @@
 
 use std::path::PathBuf;
 
-/// Error of [`RobotModel::load`](crate::model::RobotModel::load) and
-/// [`RobotModel::from_urdf_str`](crate::model::RobotModel::from_urdf_str).
+/// Error of [`RobotModel::load`](crate::RobotModel::load) and
+/// [`RobotModel::from_urdf_str`](crate::RobotModel::from_urdf_str).
 #[derive(Debug, thiserror::Error)]
 pub enum ModelError {
     /// The file could not be read (missing, unreadable, not UTF-8).

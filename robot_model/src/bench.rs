@@ -9,9 +9,12 @@
 use std::hint::black_box;
 use std::time::Instant;
 
+use hdrhistogram::Histogram;
+use rand_core::{Rng as _, SeedableRng as _};
+use rand_xoshiro::SplitMix64;
 use serde::Serialize;
 
-use crate::model::{JointVector, RobotModel};
+use crate::{JointVector, RobotModel};
 
 /// Percentiles of one measured section, microseconds.
 #[derive(Clone, Debug, Serialize)]
@@ -39,37 +42,24 @@ pub struct BenchReport {
     pub sections: Vec<LatencySummary>,
 }
 
-/// A small deterministic generator (64-bit LCG) for joint values in [-1, 1).
-struct Lcg(u64);
-
-impl Lcg {
-    fn next_unit(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6_364_136_223_846_793_005)
-            .wrapping_add(1_442_695_040_888_963_407);
-        ((self.0 >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-    }
-
-    fn joints(&mut self, scale: f64) -> JointVector {
-        JointVector::from_fn(|_, _| self.next_unit() * scale)
-    }
+/// Joint values in [-scale, scale) from the workspace's seeded generator.
+fn random_joints(rng: &mut SplitMix64, scale: f64) -> JointVector {
+    JointVector::from_fn(|_, _| {
+        let unit = (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
+        (unit * 2.0 - 1.0) * scale
+    })
 }
 
-fn summarize(name: &'static str, samples: &mut [f64]) -> LatencySummary {
-    samples.sort_by(f64::total_cmp);
-    let at = |p: f64| {
-        let idx = ((samples.len() as f64 - 1.0) * p).round() as usize;
-        samples.get(idx).copied().unwrap_or(f64::NAN)
-    };
+/// The percentiles of one section's samples, nanoseconds in, microseconds out.
+fn summarize(name: &'static str, samples: &Histogram<u64>) -> LatencySummary {
     // Nanosecond resolution is all Instant gives; print no more digits than that.
-    let ns = |us: f64| (us * 1000.0).round() / 1000.0;
+    let us = |ns: u64| ns as f64 / 1000.0;
     LatencySummary {
         name,
-        p50_us: ns(at(0.50)),
-        p99_us: ns(at(0.99)),
-        p999_us: ns(at(0.999)),
-        max_us: ns(samples.last().copied().unwrap_or(f64::NAN)),
+        p50_us: us(samples.value_at_quantile(0.50)),
+        p99_us: us(samples.value_at_quantile(0.99)),
+        p999_us: us(samples.value_at_quantile(0.999)),
+        max_us: us(samples.max()),
     }
 }
 
@@ -88,27 +78,42 @@ fn machine_description() -> String {
     format!("{cpu}, {cores} cores")
 }
 
+/// Positions, velocities and accelerations for one call.
+fn draw(rng: &mut SplitMix64) -> (JointVector, JointVector, JointVector) {
+    (
+        random_joints(rng, 2.0),
+        random_joints(rng, 1.0),
+        random_joints(rng, 3.0),
+    )
+}
+
 /// Times `iterations` calls of each section on `model`.
 pub fn run(model: &RobotModel, iterations: usize) -> BenchReport {
     let iterations = iterations.max(1);
-    let mut rng = Lcg(0x5eed);
-    let mut samples = vec![0.0f64; iterations];
+    let mut rng = SplitMix64::seed_from_u64(0x5eed);
+    // 1 ns to 10 s at 3 significant digits: a sample is off by at most 0.1 %.
+    let mut samples = match Histogram::<u64>::new_with_bounds(1, 10_000_000_000, 3) {
+        Ok(h) => h,
+        Err(e) => unreachable!("constant histogram bounds are valid: {e}"),
+    };
     let mut sections = Vec::new();
 
     let mut time =
         |name: &'static str,
-         samples: &mut Vec<f64>,
+         samples: &mut Histogram<u64>,
          f: &mut dyn FnMut(&JointVector, &JointVector, &JointVector)| {
             // Warm-up, then one timed call per iteration.
             for _ in 0..1000 {
-                let (q, qd, qdd) = (rng.joints(2.0), rng.joints(1.0), rng.joints(3.0));
+                let (q, qd, qdd) = draw(&mut rng);
                 f(&q, &qd, &qdd);
             }
-            for s in samples.iter_mut() {
-                let (q, qd, qdd) = (rng.joints(2.0), rng.joints(1.0), rng.joints(3.0));
+            samples.reset();
+            for _ in 0..iterations {
+                let (q, qd, qdd) = draw(&mut rng);
                 let start = Instant::now();
                 f(&q, &qd, &qdd);
-                *s = start.elapsed().as_secs_f64() * 1e6;
+                let ns = u64::try_from(start.elapsed().as_nanos()).unwrap_or(u64::MAX);
+                samples.saturating_record(ns.max(1));
             }
             summarize(name, samples)
         };

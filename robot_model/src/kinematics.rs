@@ -5,8 +5,8 @@
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
-use crate::model::robot_model::{FrameId, RobotModel};
-use crate::model::{DOF, Jacobian, JointKind, JointVector};
+use crate::{DOF, Jacobian, JointKind, JointVector};
+use crate::{FrameId, RobotModel};
 
 /// Every chain body frame and the tip frame in the base frame, for one joint position.
 ///
@@ -74,7 +74,12 @@ impl RobotModel {
 
     /// The geometric Jacobian of a point `p` (base frame) moving with body `last_body - 1`:
     /// columns of joints `last_body..` are zero.
-    fn point_jacobian(&self, poses: &LinkPoses, p: &Vector3<f64>, last_body: usize) -> Jacobian {
+    pub(crate) fn point_jacobian(
+        &self,
+        poses: &LinkPoses,
+        p: &Vector3<f64>,
+        last_body: usize,
+    ) -> Jacobian {
         let mut jac = Jacobian::zeros();
         for i in 0..last_body.min(DOF) {
             let pose = &poses.bodies[i];

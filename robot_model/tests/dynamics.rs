@@ -3,9 +3,9 @@
 
 mod common;
 
-use common::{Lcg, max_abs, ros_path, sample_configurations, unit, xmate};
+use common::{SeededJoints, max_abs, ros_path, sample_configurations, unit, xmate};
 use nalgebra::{Cholesky, Vector3};
-use rt_controller::model::{JointVector, MassMatrix, RobotModel};
+use robot_model::{JointVector, MassMatrix, RobotModel};
 
 const H: f64 = 1e-6;
 
@@ -85,7 +85,7 @@ fn mass_matrix_is_spd_and_matches_rnea_columns() {
 /// RNEA is linear in qdd with slope M: tau(q, qd, qdd) = tau(q, qd, 0) + M qdd.
 #[test]
 fn rnea_is_affine_in_acceleration() {
-    let mut rng = Lcg(7);
+    let mut rng = SeededJoints::new(7);
     for model in models() {
         for q in sample_configurations(&model, 10) {
             let poses = model.link_poses(&q);
@@ -103,7 +103,7 @@ fn rnea_is_affine_in_acceleration() {
 /// consequence qd^T c = qd^T Mdot qd / 2 (Mdot - 2C is skew-symmetric), checked too.
 #[test]
 fn coriolis_terms_match_kinetic_energy() {
-    let mut rng = Lcg(11);
+    let mut rng = SeededJoints::new(11);
     for model in models() {
         for q in sample_configurations(&model, 15) {
             let qd = rng.joints(2.0);

@@ -4,7 +4,7 @@
 //! `<dynamics>` values; the rigid-body dynamics (`inverse_dynamics`, `gravity_torques`) never
 //! include damping or friction, exactly like Pinocchio's RNEA.
 
-use crate::model::JointVector;
+use crate::JointVector;
 
 /// Per-joint limits and `<dynamics>` values of the seven chain joints, root first.
 ///

@@ -10,7 +10,7 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::hint::black_box;
 
-use common::{Lcg, xmate};
+use common::{SeededJoints, xmate};
 
 struct CountingAllocator;
 
@@ -56,7 +56,7 @@ static GLOBAL: CountingAllocator = CountingAllocator;
 fn ten_thousand_ticks_allocate_nothing() {
     let model = xmate(Some("tool_tip"));
     let camera = model.frame_id("wrist_camera").expect("camera frame");
-    let mut rng = Lcg(42);
+    let mut rng = SeededJoints::new(42);
     let inputs: Vec<_> = (0..10_000)
         .map(|_| (rng.joints(2.0), rng.joints(1.0), rng.joints(3.0)))
         .collect();

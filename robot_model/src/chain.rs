@@ -17,10 +17,10 @@ use std::path::Path;
 
 use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
 
-use crate::model::error::ModelError;
-use crate::model::inertia::RigidInertia;
-use crate::model::limits::JointLimits;
-use crate::model::{DOF, JointVector};
+use crate::error::ModelError;
+use crate::inertia::RigidInertia;
+use crate::limits::JointLimits;
+use crate::{DOF, JointVector};
 
 /// How a chain joint moves its child body.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -6,7 +6,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::model::{DOF, JointVector, RobotModel};
+use crate::{DOF, JointVector, RobotModel};
 
 /// Kinematics and dynamics of the tip for one joint position.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

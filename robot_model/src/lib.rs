@@ -1,4 +1,10 @@
-//! Robot model of the 1 kHz torque controller: a 7-DOF serial arm read from URDF.
+//! The arm as data: a 7-DOF serial arm read from URDF, for every process that computes with
+//! it (the 1 kHz controller, the model-only robot side, the simulator's inverse kinematics,
+//! perception's camera mount and the tests).
+//!
+//! It sits at the bottom of the workspace beside `shared_types` and depends on no role crate.
+//! The arm every binary carries by default is compiled in ([`builtin`]), so no process needs
+//! a source tree to find its URDF.
 //!
 //! [`RobotModel::load`] reads any URDF with urdf-rs, picks the chain from the root link to a tip
 //! link, folds fixed joints into the neighbouring bodies and refuses, with a [`ModelError`]
@@ -6,10 +12,10 @@
 //! query is allocation-free on fixed-size nalgebra types:
 //!
 //! ```
-//! use rt_controller::model::{JointVector, RobotModel};
-//! # fn main() -> Result<(), rt_controller::model::ModelError> {
-//! let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../sim/assets/xmate7.urdf");
-//! let model = RobotModel::load(path, Some("tool_tip"))?;
+//! use robot_model::{JointVector, RobotModel, UrdfSource};
+//! # fn main() -> Result<(), robot_model::ModelError> {
+//! // `RobotModel::load("arm.urdf", ..)` reads a file; this is the arm every binary carries.
+//! let model = RobotModel::from_source(&UrdfSource::Builtin, Some("tool_tip"))?;
 //! let q = JointVector::from([0.1, 0.4, -0.2, -1.2, 0.3, 0.8, 0.0]);
 //! let poses = model.link_poses(&q); // forward kinematics, once per tick
 //! let tip = poses.tip; // Isometry3<f64>, base frame
@@ -32,19 +38,23 @@ mod error;
 mod inertia;
 mod kinematics;
 mod limits;
-mod robot_model;
+mod model;
 mod urdf_load;
 
 pub mod bench;
+pub mod builtin;
 pub mod cli;
+pub mod ik;
 pub mod report;
 
+pub use builtin::{BUILTIN_URDF_NAME, UrdfSource};
 pub use chain::JointKind;
 pub use error::ModelError;
+pub use ik::{IkError, IkOptions};
 pub use inertia::{RigidInertia, parallel_axis};
 pub use kinematics::LinkPoses;
 pub use limits::JointLimits;
-pub use robot_model::{DEFAULT_GRAVITY, FrameId, RobotModel};
+pub use model::{DEFAULT_GRAVITY, FrameId, RobotModel};
 
 /// Number of movable joints the model requires.
 pub const DOF: usize = 7;

@@ -4,8 +4,8 @@
 
 mod common;
 
-use common::{Lcg, ros_path, sample_configurations, xmate};
-use rt_controller::model::RobotModel;
+use common::{SeededJoints, ros_path, sample_configurations, xmate};
+use robot_model::RobotModel;
 
 fn ros(tip: Option<&str>) -> RobotModel {
     RobotModel::load(ros_path(), tip).expect("tests/data/xmate7_ros.urdf loads")
@@ -36,7 +36,7 @@ fn ros_variant_loads_with_its_extra_elements() {
 /// choice, although the files express them in different frames.
 #[test]
 fn ros_variant_is_the_same_robot() {
-    let mut rng = Lcg(3);
+    let mut rng = SeededJoints::new(3);
     for tip in [None, Some("flange"), Some("tool_tip"), Some("wrist_camera")] {
         let clean = xmate(tip);
         let foreign = ros(tip);

@@ -1,0 +1,70 @@
+//! Shared helpers of the integration tests: asset paths, fixed-seed joint samples, finite
+//! differences.
+#![allow(dead_code)]
+
+use std::path::PathBuf;
+
+use rand_core::{Rng as _, SeedableRng as _};
+use rand_xoshiro::SplitMix64;
+use robot_model::{JointVector, RobotModel};
+
+pub fn asset(rel: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(rel)
+}
+
+pub fn xmate_path() -> PathBuf {
+    asset("../sim/assets/xmate7.urdf")
+}
+
+pub fn ros_path() -> PathBuf {
+    asset("tests/data/xmate7_ros.urdf")
+}
+
+pub fn xmate(tip: Option<&str>) -> RobotModel {
+    RobotModel::load(xmate_path(), tip).expect("sim/assets/xmate7.urdf loads")
+}
+
+/// A fixed-seed generator (the workspace's SplitMix64), so every run tests the same
+/// configurations.
+pub struct SeededJoints(SplitMix64);
+
+impl SeededJoints {
+    pub fn new(seed: u64) -> Self {
+        Self(SplitMix64::seed_from_u64(seed))
+    }
+
+    /// Uniform in [-1, 1).
+    pub fn unit(&mut self) -> f64 {
+        ((self.0.next_u64() >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    }
+
+    pub fn joints(&mut self, scale: f64) -> JointVector {
+        JointVector::from_fn(|_, _| self.unit() * scale)
+    }
+}
+
+/// `count` joint positions spread over (most of) the joint ranges, plus the zero position.
+pub fn sample_configurations(model: &RobotModel, count: usize) -> Vec<JointVector> {
+    let mut rng = SeededJoints::new(0x00C0_FFEE);
+    let lim = model.limits();
+    let mut out = vec![JointVector::zeros()];
+    for _ in 0..count {
+        out.push(JointVector::from_fn(|i, _| {
+            let mid = 0.5 * (lim.position_lower[i] + lim.position_upper[i]);
+            let half = 0.5 * (lim.position_upper[i] - lim.position_lower[i]);
+            mid + 0.9 * half * rng.unit()
+        }));
+    }
+    out
+}
+
+pub fn unit(i: usize) -> JointVector {
+    let mut e = JointVector::zeros();
+    e[i] = 1.0;
+    e
+}
+
+/// Largest absolute entry of a difference.
+pub fn max_abs<I: IntoIterator<Item = f64>>(values: I) -> f64 {
+    values.into_iter().fold(0.0, |m, v| m.max(v.abs()))
+}
