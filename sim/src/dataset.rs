@@ -614,6 +614,21 @@ mod tests {
         }
     }
 
+    /// The seeds of a few samples as the hand-written mixer gave them: a data set of a seed
+    /// must stay the same set whatever computes them.
+    #[test]
+    fn sample_seeds_are_pinned() {
+        for (seed, index, want) in [
+            (0, 0, 0),
+            (3, 0, 0x1E53_5EED_E314_28F0),
+            (3, 1, 0x910A_2DEC_8902_5CC1),
+            (11, 99, 0xC7AD_8E41_8D0F_DAA8),
+            (u64::MAX, 7, 0x8BDE_40AB_8762_3C48),
+        ] {
+            assert_eq!(sample_seed(seed, index), want, "set {seed}, sample {index}");
+        }
+    }
+
     #[test]
     fn sample_seeds_differ_by_index_and_set() {
         let seeds: Vec<u64> = (0..100).map(|i| sample_seed(3, i)).collect();

@@ -103,6 +103,117 @@ mod tests {
         assert_ne!(xs, zs);
     }
 
+    /// The first numbers of a few seeds and streams, as the hand-written SplitMix64 drew
+    /// them: a scenario plus a seed must give the same episode whatever implements the
+    /// generator. The deviates' bits also pin the Box-Muller pairing (through the
+    /// platform's `ln` and `sin_cos`, as the simulator draws them).
+    #[test]
+    fn the_first_numbers_of_each_stream_are_pinned() {
+        #[allow(clippy::type_complexity)]
+        let pinned: [(u64, Stream, [u64; 4], [u64; 5]); 5] = [
+            (
+                0,
+                Stream::Bolts,
+                [
+                    0xED71_FD2D_7CCA_751A,
+                    0x499F_BFBC_1E7E_F79B,
+                    0x1B0B_CE69_1021_4D9A,
+                    0x80EF_2FCC_460B_CD94,
+                ],
+                [
+                    0x3FED_AE3F_A5AF_994E,
+                    0xBFE1_FC28_2A6C_F0AA,
+                    0xBFDE_3C66_7F01_2D09,
+                    0xBF86_3105_CF0A_EBCB,
+                    0x3FE4_98D3_2C48_1908,
+                ],
+            ),
+            (
+                11,
+                Stream::CoarsePose,
+                [
+                    0x5F6E_8C14_4652_2D4E,
+                    0x9197_80B0_2DEF_B0C3,
+                    0xA51A_E64D_A5E7_DEEA,
+                    0xBA5B_7228_2982_8829,
+                ],
+                [
+                    0x3FD7_DBA3_0511_948A,
+                    0x3FEA_FEB0_6E1C_B5D0,
+                    0xBFC9_6DF7_EA14_9953,
+                    0xBFF6_CE06_649A_5036,
+                    0x3FBA_9EC4_1FE1_5010,
+                ],
+            ),
+            (
+                11,
+                Stream::WristNoise,
+                [
+                    0xFCA9_DDB8_E5E2_5125,
+                    0x19DC_FAB6_6491_9852,
+                    0x4205_F2C4_2B6F_F79F,
+                    0xBB37_D2DA_903E_D802,
+                ],
+                [
+                    0x3FEF_953B_B71C_BC4A,
+                    0xBFF7_EAF1_A700_9280,
+                    0xBFB7_2735_8A24_583C,
+                    0xBFE8_8BB4_7AFB_AF1A,
+                    0x4001_FE32_6FFD_4A36,
+                ],
+            ),
+            (
+                u64::MAX,
+                Stream::Dataset,
+                [
+                    0xB678_2B97_9299_9A9A,
+                    0x657D_910A_AB5D_F56D,
+                    0xC56F_1A90_80AB_C8F0,
+                    0xA22F_4A51_A497_B306,
+                ],
+                [
+                    0x3FE6_CF05_72F2_5333,
+                    0xBF92_30AB_2A9C_A940,
+                    0xBFF2_5CD8_ADDB_4FAE,
+                    0xBFF4_7214_C6E8_53E3,
+                    0x3FF3_DD0B_CCE3_D4BF,
+                ],
+            ),
+            (
+                0x1234_5678_9ABC_DEF0,
+                Stream::SensorNoise,
+                [
+                    0xE590_6275_EACB_2ABB,
+                    0x9F05_DA3D_B02E_B812,
+                    0xF5EF_5847_A24C_63C8,
+                    0x599F_EEFD_D589_1FF9,
+                ],
+                [
+                    0x3FEC_B20C_4EBD_5965,
+                    0x3FF1_B1D4_3347_0E9A,
+                    0xBFF7_F21A_9D5C_A800,
+                    0x4000_754C_B37F_DC99,
+                    0x3FDF_3D02_918B_899A,
+                ],
+            ),
+        ];
+        for (seed, stream, words, deviates) in pinned {
+            let mut r = Rng::new(seed, stream);
+            let got: Vec<u64> = (0..4).map(|_| r.next_u64()).collect();
+            assert_eq!(got, words, "seed {seed}, {stream:?}: next_u64");
+            let mut r = Rng::new(seed, stream);
+            let got = [
+                r.uniform(),
+                r.range(-2.0, 3.0),
+                r.gaussian(),
+                r.gaussian(),
+                r.normal(1.0, 0.5),
+            ]
+            .map(f64::to_bits);
+            assert_eq!(got, deviates, "seed {seed}, {stream:?}: deviates");
+        }
+    }
+
     #[test]
     fn gaussian_has_unit_variance() {
         let mut r = Rng::new(1, Stream::SensorNoise);
