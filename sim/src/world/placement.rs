@@ -1,0 +1,111 @@
+//! Scenes set up by hand: the arm teleported to joint positions or to a tool-tip pose, and
+//! held in place, for tests, data sets and examples (not part of the robot interface).
+//!
+//! Everything of the world that uses [`ArmKinematics`] is here, its construction included;
+//! the only other mention is the type of [`World`]'s field, so another kinematics replaces
+//! this file and that line.
+
+use glamx::{DPose3, DQuat, DVec3};
+use shared_types::{JointCommand, NUM_JOINTS};
+
+use super::World;
+use crate::bolt::Bolt;
+use crate::kinematics::{ArmKinematics, IkError, IkOptions};
+use crate::urdf_load::ArmModel;
+
+/// Joint positions [`World::set_joint_positions`] refused.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("joint {joint}: {q} rad is not within its limits [{lower}, {upper}]")]
+pub struct JointPositionError {
+    /// Index of the joint, 0-based.
+    pub joint: usize,
+    /// The requested position (possibly not finite).
+    pub q: f64,
+    /// Its lower limit.
+    pub lower: f64,
+    /// Its upper limit.
+    pub upper: f64,
+}
+
+/// The kinematics of the arm of `model` at `base`, for [`World`]'s construction.
+pub(super) fn arm_kinematics(model: &ArmModel, base: DPose3) -> ArmKinematics {
+    ArmKinematics::new(model, base)
+}
+
+impl World {
+    /// The arm's kinematics, from the model the multibody was built from.
+    pub fn kinematics(&self) -> &ArmKinematics {
+        &self.kinematics
+    }
+
+    /// Moves the arm to `q` at rest without stepping (a teleport: no tick passes, nothing
+    /// else moves), so cameras can be rendered from a chosen pose. Refused outside the joint
+    /// limits.
+    pub fn set_joint_positions(&mut self, q: &[f64; NUM_JOINTS]) -> Result<(), JointPositionError> {
+        for (i, &qi) in q.iter().enumerate() {
+            let (lower, upper) = self.arm.limits(i);
+            if !(lower..=upper).contains(&qi) {
+                return Err(JointPositionError {
+                    joint: i,
+                    q: qi,
+                    lower,
+                    upper,
+                });
+            }
+        }
+        self.teleport(q);
+        Ok(())
+    }
+
+    /// Sets the joints to `q` at rest and re-reads the sensors; no limits checked.
+    fn teleport(&mut self, q: &[f64; NUM_JOINTS]) {
+        self.arm.set_joint_positions(&mut self.phys, q);
+        self.tool_com_velocity = DVec3::ZERO;
+        self.update_measurement();
+    }
+
+    /// The socket tip pose `hover` above the target bolt's head top and `offset` (world x,
+    /// y) beside it, the tool oriented as at the scenario's initial joint positions (on the
+    /// shipped scenarios: pointing down) turned by `yaw` about the vertical. For
+    /// [`World::place_tool_tip`].
+    pub fn hover_pose(&self, hover: f64, offset: [f64; 2], yaw: f64) -> DPose3 {
+        let head = self
+            .bolts
+            .get(self.scenario.pack.target_bolt)
+            .map_or(DVec3::ZERO, Bolt::head_top);
+        let tip = self.arm.flange_in_link7() * self.tool.tip_in_flange();
+        let start = self
+            .kinematics
+            .frame_pose(&self.scenario.arm.initial_q, tip);
+        DPose3::from_parts(
+            head + DVec3::new(offset[0], offset[1], hover),
+            DQuat::from_rotation_z(yaw) * start.rotation,
+        )
+    }
+
+    /// Puts the socket tip at `target` (world; z along the tool axis, away from the flange)
+    /// by inverse kinematics from the present joint positions, and moves the arm there as
+    /// [`World::set_joint_positions`] does. Returns the joint positions.
+    pub fn place_tool_tip(&mut self, target: DPose3) -> Result<[f64; NUM_JOINTS], IkError> {
+        let tip = self.arm.flange_in_link7() * self.tool.tip_in_flange();
+        let q =
+            self.kinematics
+                .solve(target, tip, &self.joint_positions(), &IkOptions::default())?;
+        // The solver keeps q within the limits.
+        self.teleport(&q);
+        Ok(q)
+    }
+
+    /// Holds the arm at `q` for one step: gravity compensation plus a stiff PD, applied
+    /// and stepped. For scenes set up in tests, data sets and examples, not a controller.
+    pub fn hold_at(&mut self, q: &[f64; NUM_JOINTS]) {
+        let s = self.measure(self.tick());
+        let g = self.gravity_torques();
+        let mut cmd = JointCommand::zero(self.tick());
+        for i in 0..NUM_JOINTS {
+            cmd.tau[i] = g[i] + 300.0 * (q[i] - s.q[i]) - 20.0 * s.qd[i];
+        }
+        self.apply(&cmd);
+        self.step();
+    }
+}
