@@ -46,6 +46,8 @@ use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 use glamx::{DPose3, DQuat, DVec3};
+use rand_core::{Rng as _, SeedableRng as _};
+use rand_xoshiro::SplitMix64;
 use serde::Serialize;
 use shared_types::dataset::{DatasetMeta, write_npy_f32};
 use shared_types::{CameraId, DepthFrame, NUM_JOINTS};
@@ -203,12 +205,16 @@ pub struct DatasetSummary {
     pub wall_s: f64,
 }
 
-/// The episode seed of sample `index` of set `seed` (SplitMix64 of both).
+/// SplitMix64's increment, the golden ratio in 64 bits: the generator adds it to its state
+/// before each output.
+const GOLDEN_GAMMA: u64 = 0x9E37_79B9_7F4A_7C15;
+
+/// The episode seed of sample `index` of set `seed`: SplitMix64's output mix of
+/// `seed ^ index * GOLDEN_GAMMA`, i.e. one step of the generator from the state one increment
+/// below it.
 pub fn sample_seed(seed: u64, index: usize) -> u64 {
-    let mut z = seed ^ (index as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
+    let mixed = seed ^ (index as u64).wrapping_mul(GOLDEN_GAMMA);
+    SplitMix64::seed_from_u64(mixed.wrapping_sub(GOLDEN_GAMMA)).next_u64()
 }
 
 /// The lateral offset of a sample, m: the mixture of the module's doc.

@@ -1,14 +1,24 @@
-//! A small seeded random number generator with named streams.
+//! The seeded random number generator of the workspace, with named streams.
 //!
-//! Hand-written (SplitMix64) rather than a crate so the sequence for a seed can never change
-//! under a version bump: a scenario plus a seed must give the same episode next year. Each
-//! consumer (bolt sampling, obstacle placement, depth noise, F/T noise) draws from its own
-//! stream, so turning one noise source on does not shift the numbers another one sees.
+//! SplitMix64 from `rand_xoshiro` (pinned to an exact version in the workspace), wrapped with
+//! streams, uniform deviates and Box-Muller normals. The sequence for a seed must never
+//! change: a scenario plus a seed must give the same episode next year, so the first numbers
+//! of a few seeds and streams are pinned by a test, as the simulator drew them before the
+//! generator came from a crate. Each consumer (bolt sampling, obstacle placement, depth
+//! noise, F/T noise) draws from its own stream, so turning one noise source on does not
+//! shift the numbers another one sees.
 
-/// SplitMix64 (Steele, Lea, Flood 2014): 64 bits of state, passes BigCrush, trivially seeded.
+use rand_core::{Rng as _, SeedableRng as _};
+use rand_xoshiro::SplitMix64;
+
+/// Multiplier that spreads the stream number over the seed's bits.
+const STREAM_MIX: u64 = 0xD6E8_FEB8_6659_FD93;
+
+/// SplitMix64 (Steele, Lea, Flood 2014): 64 bits of state, passes BigCrush, trivially seeded;
+/// one generator per stream of an episode.
 #[derive(Debug, Clone)]
 pub struct Rng {
-    state: u64,
+    inner: SplitMix64,
     /// The second normal deviate of the last Box-Muller pair, if not yet used.
     spare: Option<f64>,
 }
@@ -37,7 +47,7 @@ impl Rng {
     /// The generator for `stream` of episode `seed`.
     pub fn new(seed: u64, stream: Stream) -> Self {
         let mut r = Self {
-            state: seed ^ (stream as u64).wrapping_mul(0xD6E8_FEB8_6659_FD93),
+            inner: SplitMix64::seed_from_u64(seed ^ (stream as u64).wrapping_mul(STREAM_MIX)),
             spare: None,
         };
         // Decorrelate nearby seeds.
@@ -47,11 +57,7 @@ impl Rng {
 
     /// The next 64 random bits.
     pub fn next_u64(&mut self) -> u64 {
-        self.state = self.state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
+        self.inner.next_u64()
     }
 
     /// Uniform in [0, 1) with 53 random bits.
