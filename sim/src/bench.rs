@@ -12,7 +12,7 @@ use std::time::Instant;
 
 use shared_types::{CameraId, DepthFrame, JointCommand};
 
-use crate::scenario::{Scenario, ScenarioError, scenario_path};
+use crate::scenario::{Scenario, ScenarioError};
 use crate::world::{World, WorldBuildError};
 
 /// Why a benchmark could not run.
@@ -104,7 +104,7 @@ impl fmt::Display for RenderResult {
 }
 
 fn world(name: &str) -> Result<(Scenario, World), BenchError> {
-    let s = Scenario::from_file(&scenario_path(name))?;
+    let s = Scenario::load(name)?;
     let w = World::from_scenario(&s, 1).map_err(|source| BenchError::World {
         scene: name.to_owned(),
         source: Box::new(source),

@@ -479,8 +479,8 @@ fn io(path: &Path) -> impl FnOnce(std::io::Error) -> DatasetError + '_ {
     }
 }
 
-/// Generates the set of `options` from `scenario` (read from `scenario_path`, named in
-/// `meta.json`), calling `progress(done)` now and then.
+/// Generates the set of `options` from `scenario` (named `scenario_path` in `meta.json`: its
+/// file, or `<name> (built in)`), calling `progress(done)` now and then.
 pub fn generate(
     scenario: &Scenario,
     scenario_path: &Path,

@@ -10,7 +10,6 @@ use services::recording::{
     RecordWriter, RecordedEpisode, RecordedProcess, RecordedTopic, Recording, RecordingHeader,
 };
 use sim::playback::{Playback, ReplayCheck};
-use sim::scenario::scenario_path;
 use sim::{Scenario, World};
 
 /// The simulator: publishes robot state every tick and depth frames at the scenario's camera
@@ -134,8 +133,7 @@ fn main() -> ExitCode {
 }
 
 fn run_dataset(args: &DatasetArgs) -> ExitCode {
-    let path = scenario_path(&args.scenario);
-    let scenario = match Scenario::from_file(&path) {
+    let scenario = match Scenario::load(&args.scenario) {
         Ok(s) => s,
         Err(e) => {
             eprintln!("sim dataset: {e}");
@@ -158,7 +156,7 @@ fn run_dataset(args: &DatasetArgs) -> ExitCode {
         sampling: args.sampling,
     };
     let progress = |done: usize| eprintln!("sim dataset: {done} of {}", args.n);
-    match sim::dataset::generate(&scenario, &path, &options, progress) {
+    match sim::dataset::generate(&scenario, &scenario.source, &options, progress) {
         Ok(summary) => {
             let m = &summary.meta;
             println!(
@@ -188,7 +186,7 @@ fn run_process(cli: RunArgs) -> ExitCode {
     if let Some(path) = &cli.replay {
         return run_replay(&cli, path);
     }
-    let mut scenario = match Scenario::from_file(&scenario_path(&cli.scenario)) {
+    let mut scenario = match Scenario::load(&cli.scenario) {
         Ok(s) => s,
         Err(e) => {
             eprintln!("sim: {e}");

@@ -4,7 +4,16 @@
 //! cameras, noise); the seed draws everything that is chance (true bolt poses, break-loose
 //! torques, hex orientations, the coarse pose handed to the planner, obstacle placement,
 //! sensor noise), each from its own [`crate::rng::Stream`]. Unknown keys are errors, so a typo
-//! is never silently a default. Errors name the file, the line and the field.
+//! is never silently a default. Errors name the file (or the shipped scenario), the line
+//! and the field.
+//!
+//! The shipped scenarios are compiled in (see `shipped.rs`): [`Scenario::load`] takes a
+//! shipped name or a file's path, so a copied or installed binary needs no source tree for
+//! them.
+
+mod shipped;
+
+pub use shipped::SHIPPED;
 
 use std::path::{Path, PathBuf};
 
@@ -225,10 +234,12 @@ pub struct Scenario {
     /// Sensor noise.
     #[serde(default)]
     pub noise: NoiseSpec,
-    /// Directory the file was read from (relative paths resolve against it).
+    /// Directory the file was read from (relative paths resolve against it); for a shipped
+    /// scenario the crate's `scenarios/`, where its relative `[arm] urdf` points from.
     #[serde(skip)]
     pub base_dir: PathBuf,
-    /// The file it was read from.
+    /// The file it was read from, or `<name> (built in)` for a shipped scenario: what errors
+    /// name.
     #[serde(skip)]
     pub source: PathBuf,
 }
@@ -270,6 +281,16 @@ pub struct EpisodeDraw {
 }
 
 impl Scenario {
+    /// A shipped scenario by name (see [`SHIPPED`]), from the text compiled in; anything
+    /// else is taken as the path of a scenario file, so users can pass their own TOML
+    /// without copying it in.
+    pub fn load(name_or_path: &str) -> Result<Self, ScenarioError> {
+        match shipped::text(name_or_path) {
+            Some(text) => Self::from_text(text, shipped::source(name_or_path), shipped::base_dir()),
+            None => Self::from_file(Path::new(name_or_path)),
+        }
+    }
+
     /// Reads and checks a scenario file.
     pub fn from_file(path: &Path) -> Result<Self, ScenarioError> {
         let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
@@ -281,19 +302,26 @@ impl Scenario {
 
     /// Parses and checks scenario text; `path` names it in errors and anchors relative paths.
     pub fn from_str_at(text: &str, path: &Path) -> Result<Self, ScenarioError> {
+        let base_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        Self::from_text(text, path.to_path_buf(), base_dir)
+    }
+
+    /// Parses and checks scenario text named `source` in errors, its relative paths
+    /// resolved against `base_dir`.
+    fn from_text(text: &str, source: PathBuf, base_dir: PathBuf) -> Result<Self, ScenarioError> {
         let mut s: Scenario = toml::from_str(text).map_err(|e| {
             let (line, column) = e
                 .span()
                 .map_or((0, 0), |span| line_column(text, span.start));
             ScenarioError::Parse {
-                path: path.to_path_buf(),
+                path: source.clone(),
                 line,
                 column,
                 message: e.message().to_string(),
             }
         })?;
-        s.base_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
-        s.source = path.to_path_buf();
+        s.base_dir = base_dir;
+        s.source = source;
         s.validate(text)?;
         Ok(s)
     }
@@ -649,21 +677,6 @@ fn locate_nth_array_table(text: &str, name: &str, n: usize) -> Option<usize> {
         .map(|(i, _)| i)
 }
 
-/// The scenarios shipped in `sim/scenarios/`.
-pub const SHIPPED: [&str; 4] = ["accurate", "inaccurate", "obstacle", "pack"];
-
-/// Where scenario `name` lives: a shipped name picks the file beside the crate, anything
-/// else is taken as a path, so users can pass their own TOML without copying it in.
-pub fn scenario_path(name: &str) -> std::path::PathBuf {
-    if SHIPPED.contains(&name) {
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("scenarios")
-            .join(format!("{name}.toml"))
-    } else {
-        std::path::PathBuf::from(name)
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -674,15 +687,67 @@ mod tests {
 
     #[test]
     fn every_shipped_scenario_loads_and_its_urdf_exists() {
-        for name in ["accurate", "inaccurate", "obstacle", "pack"] {
-            let path = scenarios().join(format!("{name}.toml"));
-            let s = Scenario::from_file(&path).unwrap_or_else(|e| panic!("{e}"));
+        for (name, _) in SHIPPED {
+            let s = Scenario::load(name).unwrap_or_else(|e| panic!("{e}"));
             assert!(s.urdf_path().exists(), "{}", s.urdf_path().display());
         }
         let pack = Scenario::from_file(&scenarios().join("pack.toml")).unwrap();
         assert!(pack.pack.bolt_positions().len() >= 12);
         let obstacle = Scenario::from_file(&scenarios().join("obstacle.toml")).unwrap();
         assert!(!obstacle.obstacles.is_empty());
+    }
+
+    /// A shipped name gives its file's scenario, named as built in; a path still reads the
+    /// file, and one that is not there is named.
+    #[test]
+    fn a_shipped_name_is_the_file_compiled_in_and_a_path_is_read() {
+        for (name, _) in SHIPPED {
+            let path = scenarios().join(format!("{name}.toml"));
+            let from_file = Scenario::from_file(&path).unwrap();
+            let built_in = Scenario::load(name).unwrap();
+            assert_eq!(built_in.source, PathBuf::from(format!("{name} (built in)")));
+            assert_eq!(built_in.urdf_path(), from_file.urdf_path());
+            let by_path = Scenario::load(path.to_str().unwrap()).unwrap();
+            assert_eq!(by_path, from_file);
+            assert_eq!(
+                Scenario {
+                    source: path,
+                    ..built_in
+                },
+                from_file
+            );
+        }
+        let msg = Scenario::load("/nonexistent/scenario.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            msg.starts_with("/nonexistent/scenario.toml: cannot read"),
+            "{msg}"
+        );
+    }
+
+    /// Errors in a built-in scenario's text name it `<name> (built in)` with the line and
+    /// the field, as a file's name the file.
+    #[test]
+    fn a_built_in_scenario_is_named_in_errors() {
+        let broken = accurate_text().replacen("[bolts]", "[bolts]\npitch_m = -1.25e-3", 1);
+        let line = broken
+            .lines()
+            .position(|l| l.starts_with("pitch_m"))
+            .unwrap()
+            + 1;
+        let msg = Scenario::from_text(&broken, shipped::source("accurate"), shipped::base_dir())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            msg.starts_with(&format!("accurate (built in):{line}: bolts.pitch_m: ")),
+            "{msg}"
+        );
+        let broken = accurate_text().replacen("duration_s = 40.0", "duration_s = \"long\"", 1);
+        let msg = Scenario::from_text(&broken, shipped::source("accurate"), shipped::base_dir())
+            .unwrap_err()
+            .to_string();
+        assert!(msg.starts_with("accurate (built in):"), "{msg}");
     }
 
     #[test]
