@@ -71,6 +71,9 @@ impl Rng {
     }
 
     /// A standard normal deviate (Box-Muller, both values of each pair used).
+    ///
+    /// Our own rather than `rand_distr`'s `Normal`, which draws by the ziggurat method: its
+    /// deviates are other numbers, and every seeded episode would change.
     pub fn gaussian(&mut self) -> f64 {
         if let Some(s) = self.spare.take() {
             return s;
