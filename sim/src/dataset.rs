@@ -46,6 +46,8 @@ use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 use glamx::{DPose3, DQuat, DVec3};
+use rand_core::{Rng as _, SeedableRng as _};
+use rand_xoshiro::SplitMix64;
 use serde::Serialize;
 use shared_types::dataset::{DatasetMeta, write_npy_f32};
 use shared_types::{CameraId, DepthFrame, NUM_JOINTS};
@@ -203,12 +205,16 @@ pub struct DatasetSummary {
     pub wall_s: f64,
 }
 
-/// The episode seed of sample `index` of set `seed` (SplitMix64 of both).
+/// SplitMix64's increment, the golden ratio in 64 bits: the generator adds it to its state
+/// before each output.
+const GOLDEN_GAMMA: u64 = 0x9E37_79B9_7F4A_7C15;
+
+/// The episode seed of sample `index` of set `seed`: SplitMix64's output mix of
+/// `seed ^ index * GOLDEN_GAMMA`, i.e. one step of the generator from the state one increment
+/// below it.
 pub fn sample_seed(seed: u64, index: usize) -> u64 {
-    let mut z = seed ^ (index as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
+    let mixed = seed ^ (index as u64).wrapping_mul(GOLDEN_GAMMA);
+    SplitMix64::seed_from_u64(mixed.wrapping_sub(GOLDEN_GAMMA)).next_u64()
 }
 
 /// The lateral offset of a sample, m: the mixture of the module's doc.
@@ -473,8 +479,8 @@ fn io(path: &Path) -> impl FnOnce(std::io::Error) -> DatasetError + '_ {
     }
 }
 
-/// Generates the set of `options` from `scenario` (read from `scenario_path`, named in
-/// `meta.json`), calling `progress(done)` now and then.
+/// Generates the set of `options` from `scenario` (named `scenario_path` in `meta.json`: its
+/// file, or `<name> (built in)`), calling `progress(done)` now and then.
 pub fn generate(
     scenario: &Scenario,
     scenario_path: &Path,
@@ -611,6 +617,21 @@ mod tests {
                 place_at_distance(&spec, 0.3, [0.1, 0.2], 1.0, -0.004),
                 [0.1, 0.2]
             );
+        }
+    }
+
+    /// The seeds of a few samples as the hand-written mixer gave them: a data set of a seed
+    /// must stay the same set whatever computes them.
+    #[test]
+    fn sample_seeds_are_pinned() {
+        for (seed, index, want) in [
+            (0, 0, 0),
+            (3, 0, 0x1E53_5EED_E314_28F0),
+            (3, 1, 0x910A_2DEC_8902_5CC1),
+            (11, 99, 0xC7AD_8E41_8D0F_DAA8),
+            (u64::MAX, 7, 0x8BDE_40AB_8762_3C48),
+        ] {
+            assert_eq!(sample_seed(seed, index), want, "set {seed}, sample {index}");
         }
     }
 

@@ -4,11 +4,20 @@
 //! cameras, noise); the seed draws everything that is chance (true bolt poses, break-loose
 //! torques, hex orientations, the coarse pose handed to the planner, obstacle placement,
 //! sensor noise), each from its own [`crate::rng::Stream`]. Unknown keys are errors, so a typo
-//! is never silently a default. Errors name the file, the line and the field.
+//! is never silently a default. Errors name the file (or the shipped scenario), the line
+//! and the field.
+//!
+//! The shipped scenarios are compiled in (see `shipped.rs`): [`Scenario::load`] takes a
+//! shipped name or a file's path, so a copied or installed binary needs no source tree for
+//! them.
+
+mod draw;
+mod shipped;
+
+pub use draw::{BoltDraw, EpisodeDraw, ObstacleDraw};
+pub use shipped::SHIPPED;
 
 use std::path::{Path, PathBuf};
-
-use glamx::DVec3;
 
 use crate::bolt::BoltSpec;
 use crate::camera::CameraSpec;
@@ -16,7 +25,6 @@ use crate::noise::NoiseSpec;
 use crate::nutrunner::NutrunnerSpec;
 use crate::obstacles::ObstacleSpec;
 use crate::pack::PackSpec;
-use crate::rng::{Rng, Stream};
 use crate::urdf_load::LoadOptions;
 
 /// Why a scenario file could not be used.
@@ -225,51 +233,27 @@ pub struct Scenario {
     /// Sensor noise.
     #[serde(default)]
     pub noise: NoiseSpec,
-    /// Directory the file was read from (relative paths resolve against it).
+    /// Directory the file was read from (relative paths resolve against it); for a shipped
+    /// scenario the crate's `scenarios/`, where its relative `[arm] urdf` points from.
     #[serde(skip)]
     pub base_dir: PathBuf,
-    /// The file it was read from.
+    /// The file it was read from, or `<name> (built in)` for a shipped scenario: what errors
+    /// name.
     #[serde(skip)]
     pub source: PathBuf,
 }
 
-/// One bolt as drawn for an episode.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct BoltDraw {
-    /// Seat centre (head bearing face) in the world, m.
-    pub seat: DVec3,
-    /// Hex angle, rad.
-    pub angle: f64,
-    /// Break-loose torque, Nm.
-    pub break_loose_nm: f64,
-}
-
-/// One obstacle as drawn for an episode.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ObstacleDraw {
-    /// Index into [`Scenario::obstacles`].
-    pub spec: usize,
-    /// Centre in the pack-top plane (x, y), world, m.
-    pub xy: [f64; 2],
-    /// Rotation about the vertical, rad.
-    pub yaw: f64,
-}
-
-/// Everything the seed decides.
-#[derive(Debug, Clone, PartialEq)]
-pub struct EpisodeDraw {
-    /// The bolts, in layout order.
-    pub bolts: Vec<BoltDraw>,
-    /// The coarse position of the target bolt's head top, world, m.
-    pub coarse_target: DVec3,
-    /// The coarse head-top position of every bolt, in layout order (the target's is
-    /// `coarse_target`), world, m: the true one plus the same N(0, sigma^2) error.
-    pub coarse_bolts: Vec<DVec3>,
-    /// The obstacles.
-    pub obstacles: Vec<ObstacleDraw>,
-}
-
 impl Scenario {
+    /// A shipped scenario by name (see [`SHIPPED`]), from the text compiled in; anything
+    /// else is taken as the path of a scenario file, so users can pass their own TOML
+    /// without copying it in.
+    pub fn load(name_or_path: &str) -> Result<Self, ScenarioError> {
+        match shipped::text(name_or_path) {
+            Some(text) => Self::from_text(text, shipped::source(name_or_path), shipped::base_dir()),
+            None => Self::from_file(Path::new(name_or_path)),
+        }
+    }
+
     /// Reads and checks a scenario file.
     pub fn from_file(path: &Path) -> Result<Self, ScenarioError> {
         let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
@@ -281,19 +265,26 @@ impl Scenario {
 
     /// Parses and checks scenario text; `path` names it in errors and anchors relative paths.
     pub fn from_str_at(text: &str, path: &Path) -> Result<Self, ScenarioError> {
+        let base_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        Self::from_text(text, path.to_path_buf(), base_dir)
+    }
+
+    /// Parses and checks scenario text named `source` in errors, its relative paths
+    /// resolved against `base_dir`.
+    fn from_text(text: &str, source: PathBuf, base_dir: PathBuf) -> Result<Self, ScenarioError> {
         let mut s: Scenario = toml::from_str(text).map_err(|e| {
             let (line, column) = e
                 .span()
                 .map_or((0, 0), |span| line_column(text, span.start));
             ScenarioError::Parse {
-                path: path.to_path_buf(),
+                path: source.clone(),
                 line,
                 column,
                 message: e.message().to_string(),
             }
         })?;
-        s.base_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
-        s.source = path.to_path_buf();
+        s.base_dir = base_dir;
+        s.source = source;
         s.validate(text)?;
         Ok(s)
     }
@@ -519,88 +510,6 @@ impl Scenario {
             .map_err(|(key, reason)| bad("noise", key, reason))?;
         Ok(())
     }
-
-    /// Draws the episode for `seed`.
-    pub fn draw(&self, seed: u64) -> EpisodeDraw {
-        let mut rb = Rng::new(seed, Stream::Bolts);
-        let top = self.pack.top_z();
-        let spec = &self.bolts;
-        let bolts: Vec<BoltDraw> = self
-            .pack
-            .bolt_positions()
-            .iter()
-            .enumerate()
-            .map(|(i, xy)| {
-                let dx = rb.normal(0.0, spec.position_sigma_m);
-                let dy = rb.normal(0.0, spec.position_sigma_m);
-                let angle = rb.range(0.0, std::f64::consts::FRAC_PI_3);
-                let drawn = rb.normal(spec.break_loose_mean_nm, spec.break_loose_std_nm);
-                let break_loose_nm = if spec.seized.contains(&i) {
-                    2.0 * self.nutrunner.max_torque_nm
-                } else {
-                    drawn.clamp(spec.break_loose_min_nm, 0.95 * self.nutrunner.max_torque_nm)
-                };
-                BoltDraw {
-                    seat: DVec3::new(xy[0] + dx, xy[1] + dy, top),
-                    angle,
-                    break_loose_nm,
-                }
-            })
-            .collect();
-        let target = bolts[self.pack.target_bolt];
-        let mut rc = Rng::new(seed, Stream::CoarsePose);
-        let head_top = target.seat + DVec3::Z * spec.bolt.head_height_m;
-        let coarse_target = head_top
-            + DVec3::new(
-                rc.normal(0.0, self.coarse_pose.sigma_m),
-                rc.normal(0.0, self.coarse_pose.sigma_m),
-                0.0,
-            );
-        // The other bolts' errors are drawn after the target's, which stays as it was.
-        let coarse_bolts = bolts
-            .iter()
-            .enumerate()
-            .map(|(i, b)| {
-                if i == self.pack.target_bolt {
-                    coarse_target
-                } else {
-                    b.seat
-                        + DVec3::new(
-                            rc.normal(0.0, self.coarse_pose.sigma_m),
-                            rc.normal(0.0, self.coarse_pose.sigma_m),
-                            spec.bolt.head_height_m,
-                        )
-                }
-            })
-            .collect();
-        let mut ro = Rng::new(seed, Stream::Obstacles);
-        let obstacles = self
-            .obstacles
-            .iter()
-            .enumerate()
-            .map(|(i, o)| ObstacleDraw {
-                spec: i,
-                xy: {
-                    let near = o.near_bolt.and_then(|b| bolts.get(b)).unwrap_or(&target);
-                    [
-                        near.seat.x + o.offset_m[0] + ro.normal(0.0, o.sigma_m),
-                        near.seat.y + o.offset_m[1] + ro.normal(0.0, o.sigma_m),
-                    ]
-                },
-                // Drawn even when fixed, so the other draws do not shift.
-                yaw: {
-                    let drawn = ro.range(0.0, std::f64::consts::TAU);
-                    o.yaw_deg.map_or(drawn, f64::to_radians)
-                },
-            })
-            .collect();
-        EpisodeDraw {
-            bolts,
-            coarse_target,
-            coarse_bolts,
-            obstacles,
-        }
-    }
 }
 
 fn line_column(text: &str, offset: usize) -> (usize, usize) {
@@ -649,21 +558,6 @@ fn locate_nth_array_table(text: &str, name: &str, n: usize) -> Option<usize> {
         .map(|(i, _)| i)
 }
 
-/// The scenarios shipped in `sim/scenarios/`.
-pub const SHIPPED: [&str; 4] = ["accurate", "inaccurate", "obstacle", "pack"];
-
-/// Where scenario `name` lives: a shipped name picks the file beside the crate, anything
-/// else is taken as a path, so users can pass their own TOML without copying it in.
-pub fn scenario_path(name: &str) -> std::path::PathBuf {
-    if SHIPPED.contains(&name) {
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("scenarios")
-            .join(format!("{name}.toml"))
-    } else {
-        std::path::PathBuf::from(name)
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -674,9 +568,8 @@ mod tests {
 
     #[test]
     fn every_shipped_scenario_loads_and_its_urdf_exists() {
-        for name in ["accurate", "inaccurate", "obstacle", "pack"] {
-            let path = scenarios().join(format!("{name}.toml"));
-            let s = Scenario::from_file(&path).unwrap_or_else(|e| panic!("{e}"));
+        for (name, _) in SHIPPED {
+            let s = Scenario::load(name).unwrap_or_else(|e| panic!("{e}"));
             assert!(s.urdf_path().exists(), "{}", s.urdf_path().display());
         }
         let pack = Scenario::from_file(&scenarios().join("pack.toml")).unwrap();
@@ -685,38 +578,57 @@ mod tests {
         assert!(!obstacle.obstacles.is_empty());
     }
 
+    /// A shipped name gives its file's scenario, named as built in; a path still reads the
+    /// file, and one that is not there is named.
     #[test]
-    fn the_same_seed_draws_the_same_episode_and_another_seed_does_not() {
-        let s = Scenario::from_file(&scenarios().join("obstacle.toml")).unwrap();
-        assert_eq!(s.draw(3), s.draw(3));
-        assert_ne!(s.draw(3), s.draw(4));
-        let d = s.draw(3);
+    fn a_shipped_name_is_the_file_compiled_in_and_a_path_is_read() {
+        for (name, _) in SHIPPED {
+            let path = scenarios().join(format!("{name}.toml"));
+            let from_file = Scenario::from_file(&path).unwrap();
+            let built_in = Scenario::load(name).unwrap();
+            assert_eq!(built_in.source, PathBuf::from(format!("{name} (built in)")));
+            assert_eq!(built_in.urdf_path(), from_file.urdf_path());
+            let by_path = Scenario::load(path.to_str().unwrap()).unwrap();
+            assert_eq!(by_path, from_file);
+            assert_eq!(
+                Scenario {
+                    source: path,
+                    ..built_in
+                },
+                from_file
+            );
+        }
+        let msg = Scenario::load("/nonexistent/scenario.toml")
+            .unwrap_err()
+            .to_string();
         assert!(
-            d.bolts
-                .iter()
-                .all(|b| b.break_loose_nm > 5.0 && b.break_loose_nm < 30.0)
+            msg.starts_with("/nonexistent/scenario.toml: cannot read"),
+            "{msg}"
         );
     }
 
+    /// Errors in a built-in scenario's text name it `<name> (built in)` with the line and
+    /// the field, as a file's name the file.
     #[test]
-    fn the_coarse_pose_error_has_the_scenario_sigma() {
-        let s = Scenario::from_file(&scenarios().join("inaccurate.toml")).unwrap();
-        let sigma = s.coarse_pose.sigma_m;
-        assert!(sigma > 0.0);
-        let n = 4000;
-        let var: f64 = (0..n)
-            .map(|seed| {
-                let d = s.draw(seed);
-                let t = d.bolts[s.pack.target_bolt].seat;
-                (d.coarse_target.x - t.x).powi(2)
-            })
-            .sum::<f64>()
-            / n as f64;
+    fn a_built_in_scenario_is_named_in_errors() {
+        let broken = accurate_text().replacen("[bolts]", "[bolts]\npitch_m = -1.25e-3", 1);
+        let line = broken
+            .lines()
+            .position(|l| l.starts_with("pitch_m"))
+            .unwrap()
+            + 1;
+        let msg = Scenario::from_text(&broken, shipped::source("accurate"), shipped::base_dir())
+            .unwrap_err()
+            .to_string();
         assert!(
-            (var.sqrt() / sigma - 1.0).abs() < 0.05,
-            "{} vs {sigma}",
-            var.sqrt()
+            msg.starts_with(&format!("accurate (built in):{line}: bolts.pitch_m: ")),
+            "{msg}"
         );
+        let broken = accurate_text().replacen("duration_s = 40.0", "duration_s = \"long\"", 1);
+        let msg = Scenario::from_text(&broken, shipped::source("accurate"), shipped::base_dir())
+            .unwrap_err()
+            .to_string();
+        assert!(msg.starts_with("accurate (built in):"), "{msg}");
     }
 
     fn accurate_text() -> String {
