@@ -32,7 +32,7 @@ fn main() {
     });
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     let base = Scenario::from_file(&root.join("sim/scenarios/accurate.toml")).unwrap();
-    let model = sim::ArmModel::from_file(&base.urdf_path(), &base.load_options()).unwrap();
+    let model = sim::ArmModel::from_source(&base.urdf_source(), &base.load_options()).unwrap();
     let mut est = WristGeometry::from_urdf(
         &root.join("sim/assets/xmate7.urdf"),
         "wrist_camera",

@@ -107,7 +107,7 @@ fn tilt_after_holding_above(bolt: usize, gains: ImpedanceGains, joint_friction: 
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     let scenario = Scenario::from_file(&root.join("sim/scenarios/pack.toml")).expect("scenario");
     let mut arm =
-        sim::urdf_load::ArmModel::from_file(&scenario.urdf_path(), &scenario.load_options())
+        sim::urdf_load::ArmModel::from_source(&scenario.urdf_source(), &scenario.load_options())
             .expect("arm");
     if !joint_friction {
         for j in &mut arm.joints {

@@ -19,7 +19,6 @@ pub mod bench;
 pub mod bolt;
 pub mod camera;
 pub mod dataset;
-pub mod kinematics;
 pub mod noise;
 pub mod nutrunner;
 pub mod obstacles;
@@ -34,6 +33,7 @@ pub mod truth;
 pub mod urdf_load;
 pub mod world;
 
+pub use robot_model::{IkError, IkOptions, UrdfSource};
 pub use scenario::{Scenario, ScenarioError};
 pub use truth::{GroundTruth, Verdict};
 pub use urdf_load::{ArmModel, LoadOptions, UrdfLoadError};

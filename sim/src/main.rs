@@ -218,7 +218,7 @@ fn run_process(cli: RunArgs) -> ExitCode {
     }
     if let Some(urdf) = &cli.urdf {
         // Relative to where the command runs, like any path on a command line.
-        scenario.arm.urdf = std::path::absolute(urdf).unwrap_or_else(|_| urdf.clone());
+        scenario.arm.urdf = Some(std::path::absolute(urdf).unwrap_or_else(|_| urdf.clone()));
     }
     let cfg = match cli.episode.config(
         scenario.episode.duration_s,

@@ -13,11 +13,16 @@ use std::path::{Path, PathBuf};
 
 use glamx::{DMat3, DPose3, DQuat, DVec3, EulerRot};
 
+use robot_model::builtin::BUILTIN_URDF;
+use robot_model::{ModelError, RobotModel, UrdfSource};
 use shared_types::NUM_JOINTS;
 
 /// Why a URDF file could not be used.
 #[derive(Debug, thiserror::Error)]
 pub enum UrdfLoadError {
+    /// The robot model refused the chain (see [`robot_model::ModelError`]).
+    #[error(transparent)]
+    Model(#[from] ModelError),
     /// The file could not be read.
     #[error("{path}: cannot read: {source}")]
     Io {
@@ -156,9 +161,20 @@ pub struct ArmModel {
     pub frames: Vec<(String, DPose3)>,
     /// Things worth telling the user that did not stop the load (mesh fallbacks).
     pub warnings: Vec<String>,
+    /// The same chain as the workspace's robot model, from the same parsed file: the
+    /// kinematics [`crate::World::place_tool_tip`] solves with.
+    pub kinematics: RobotModel,
 }
 
 impl ArmModel {
+    /// Reads and checks the URDF of `source`: a file, or the built-in arm.
+    pub fn from_source(source: &UrdfSource, options: &LoadOptions) -> Result<Self, UrdfLoadError> {
+        match source {
+            UrdfSource::Builtin => Self::from_str_at(BUILTIN_URDF, source.name(), options),
+            UrdfSource::File(path) => Self::from_file(path, options),
+        }
+    }
+
     /// Reads and checks a URDF file.
     pub fn from_file(path: &Path, options: &LoadOptions) -> Result<Self, UrdfLoadError> {
         let text = std::fs::read_to_string(path).map_err(|source| UrdfLoadError::Io {
@@ -374,6 +390,9 @@ impl<'a> Builder<'a> {
                 DPose3::IDENTITY
             }
         };
+        // The simulator's own checks passed: the robot model accepts the same chain, and a
+        // refusal here names what it found.
+        let kinematics = RobotModel::from_robot(robot, self.path, None)?;
         Ok(ArmModel {
             name: robot.name.clone(),
             links,
@@ -384,6 +403,7 @@ impl<'a> Builder<'a> {
                 .map(|(n, p)| (n.to_string(), p))
                 .collect(),
             warnings: self.warnings,
+            kinematics,
         })
     }
 

@@ -22,7 +22,7 @@ fn another_urdf_by_path_loads_and_a_missing_one_is_named() {
     // built from it, then the simulator waits for a controller that never comes.
     let ros = concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/../rt_controller/tests/data/xmate7_ros.urdf"
+        "/../robot_model/tests/data/xmate7_ros.urdf"
     );
     let (code, stderr) = sim(&[
         "--urdf",

@@ -422,7 +422,7 @@ fn a_malformed_scenario_names_the_file_and_field() {
     );
     // A URDF that is not there is named with its path.
     let mut s = scenario("accurate");
-    s.arm.urdf = "missing.urdf".into();
+    s.arm.urdf = Some("missing.urdf".into());
     let err = World::from_scenario(&s, 0).unwrap_err().to_string();
     assert!(err.contains("missing.urdf: cannot read"), "{err}");
 }

@@ -25,6 +25,8 @@ use crate::noise::NoiseSpec;
 use crate::nutrunner::NutrunnerSpec;
 use crate::obstacles::ObstacleSpec;
 use crate::pack::PackSpec;
+use robot_model::UrdfSource;
+
 use crate::urdf_load::LoadOptions;
 
 /// Why a scenario file could not be used.
@@ -90,8 +92,10 @@ impl Default for EpisodeSpec {
 #[derive(Debug, Clone, PartialEq, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ArmSpec {
-    /// URDF file, relative to the scenario file.
-    pub urdf: PathBuf,
+    /// URDF file, relative to the scenario file; none: the built-in arm
+    /// (`sim/assets/xmate7.urdf`, compiled in).
+    #[serde(default)]
+    pub urdf: Option<PathBuf>,
     /// See [`LoadOptions`].
     #[serde(default = "default_flange")]
     pub flange_link: String,
@@ -234,7 +238,7 @@ pub struct Scenario {
     #[serde(default)]
     pub noise: NoiseSpec,
     /// Directory the file was read from (relative paths resolve against it); for a shipped
-    /// scenario the crate's `scenarios/`, where its relative `[arm] urdf` points from.
+    /// scenario, which names no file, empty (the working directory).
     #[serde(skip)]
     pub base_dir: PathBuf,
     /// The file it was read from, or `<name> (built in)` for a shipped scenario: what errors
@@ -289,12 +293,13 @@ impl Scenario {
         Ok(s)
     }
 
-    /// The URDF path, resolved against the scenario's directory.
-    pub fn urdf_path(&self) -> PathBuf {
-        if self.arm.urdf.is_absolute() {
-            self.arm.urdf.clone()
-        } else {
-            self.base_dir.join(&self.arm.urdf)
+    /// The arm's URDF: the file resolved against the scenario's directory, or the built-in
+    /// arm.
+    pub fn urdf_source(&self) -> UrdfSource {
+        match &self.arm.urdf {
+            None => UrdfSource::Builtin,
+            Some(urdf) if urdf.is_absolute() => UrdfSource::File(urdf.clone()),
+            Some(urdf) => UrdfSource::File(self.base_dir.join(urdf)),
         }
     }
 
@@ -567,10 +572,10 @@ mod tests {
     }
 
     #[test]
-    fn every_shipped_scenario_loads_and_its_urdf_exists() {
+    fn every_shipped_scenario_loads_on_the_built_in_arm() {
         for (name, _) in SHIPPED {
             let s = Scenario::load(name).unwrap_or_else(|e| panic!("{e}"));
-            assert!(s.urdf_path().exists(), "{}", s.urdf_path().display());
+            assert_eq!(s.urdf_source(), UrdfSource::Builtin);
         }
         let pack = Scenario::from_file(&scenarios().join("pack.toml")).unwrap();
         assert!(pack.pack.bolt_positions().len() >= 12);
@@ -587,12 +592,13 @@ mod tests {
             let from_file = Scenario::from_file(&path).unwrap();
             let built_in = Scenario::load(name).unwrap();
             assert_eq!(built_in.source, PathBuf::from(format!("{name} (built in)")));
-            assert_eq!(built_in.urdf_path(), from_file.urdf_path());
+            assert_eq!(built_in.urdf_source(), from_file.urdf_source());
             let by_path = Scenario::load(path.to_str().unwrap()).unwrap();
             assert_eq!(by_path, from_file);
             assert_eq!(
                 Scenario {
                     source: path,
+                    base_dir: scenarios(),
                     ..built_in
                 },
                 from_file

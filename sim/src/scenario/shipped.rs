@@ -2,10 +2,10 @@
 //! reads no file, so a copied or installed binary runs them from anywhere. The files in
 //! `sim/scenarios/` stay the source of the text (edit them there; a build picks them up).
 //!
-//! Their `[arm] urdf` is a path relative to that directory and is still read from the
-//! source tree: the arm's description is not compiled in.
+//! They name no `[arm] urdf`: they run the built-in arm, which is compiled in too
+//! (`robot_model::builtin`).
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// The shipped scenarios: (name for `--scenario`, the TOML text of `sim/scenarios/NAME.toml`).
 pub const SHIPPED: [(&str, &str); 4] = [
@@ -31,8 +31,8 @@ pub(super) fn source(name: &str) -> PathBuf {
     PathBuf::from(format!("{name} (built in)"))
 }
 
-/// Where a shipped scenario's relative paths (its URDF) resolve: the directory its file
-/// came from.
+/// Where a shipped scenario's relative paths would resolve: it names no file, so the
+/// working directory.
 pub(super) fn base_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios")
+    PathBuf::new()
 }

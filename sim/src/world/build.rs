@@ -11,7 +11,7 @@ use glamx::{DPose3, DQuat, DVec3};
 use rapier3d::prelude::*;
 use shared_types::{CameraId, NUM_JOINTS, RobotState};
 
-use super::{DT, World, placement};
+use super::{DT, World};
 use crate::arm::{Arm, ArmBuildError};
 use crate::bolt::Bolt;
 use crate::camera::{DepthCamera, RayCaster};
@@ -59,7 +59,7 @@ fn looking_down(position: DVec3) -> DPose3 {
 impl World {
     /// Builds the world of `scenario` for `seed`.
     pub fn from_scenario(scenario: &Scenario, seed: u64) -> Result<Self, WorldBuildError> {
-        let model = ArmModel::from_file(&scenario.urdf_path(), &scenario.load_options())?;
+        let model = ArmModel::from_source(&scenario.urdf_source(), &scenario.load_options())?;
         Self::with_arm(scenario, &model, seed)
     }
 
@@ -113,7 +113,7 @@ impl World {
             path: scenario.source.clone(),
             source,
         })?;
-        let kinematics = placement::arm_kinematics(model, base);
+        let kinematics = model.kinematics.clone();
         let flange = arm.flange_in_link7();
         let housing_len = tool.length_m - tool.socket_length_m;
         let y_to_z = DQuat::from_rotation_x(std::f64::consts::FRAC_PI_2);

@@ -12,7 +12,7 @@
 //! in files of one concern each: `build` (assembly from a scenario), `step` (commands and
 //! the tick), `sensors` (what the robot measures and the cameras see), `verdict` (the
 //! episode's safety record), `truth` (ground truth for evaluation) and `placement` (scenes
-//! set up by hand for tests and data sets, and everything that uses [`ArmKinematics`]).
+//! set up by hand for tests and data sets, and the inverse kinematics that places the tool).
 
 mod build;
 mod placement;
@@ -28,7 +28,6 @@ use shared_types::{NUM_JOINTS, Pose as WirePose, RobotState, TaskSpec};
 use crate::arm::Arm;
 use crate::bolt::Bolt;
 use crate::camera::{Backdrop, DepthCamera, RayCaster};
-use crate::kinematics::ArmKinematics;
 use crate::nutrunner::{NutrunnerSpec, Spindle};
 use crate::obstacles::ObstacleKind;
 use crate::rng::Rng;
@@ -51,7 +50,7 @@ pub struct World {
     scenario: Scenario,
     arm: Arm,
     /// Made and used only in `placement.rs`.
-    kinematics: ArmKinematics,
+    kinematics: robot_model::RobotModel,
     tool: NutrunnerSpec,
     spindle: Spindle,
     bolts: Vec<Bolt>,

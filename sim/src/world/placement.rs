@@ -1,17 +1,17 @@
 //! Scenes set up by hand: the arm teleported to joint positions or to a tool-tip pose, and
 //! held in place, for tests, data sets and examples (not part of the robot interface).
 //!
-//! Everything of the world that uses [`ArmKinematics`] is here, its construction included;
-//! the only other mention is the type of [`World`]'s field, so another kinematics replaces
-//! this file and that line.
+//! Tool poses are solved with the workspace's robot model ([`robot_model::RobotModel`],
+//! built from the same parsed URDF as the multibody), whose link frames follow the
+//! convention the multibody uses, so the poses agree with rapier's to its f32 precision.
 
 use glamx::{DPose3, DQuat, DVec3};
+use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
+use robot_model::{IkError, IkOptions, JointVector};
 use shared_types::{JointCommand, NUM_JOINTS};
 
 use super::World;
 use crate::bolt::Bolt;
-use crate::kinematics::{ArmKinematics, IkError, IkOptions};
-use crate::urdf_load::ArmModel;
 
 /// Joint positions [`World::set_joint_positions`] refused.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -27,15 +27,34 @@ pub struct JointPositionError {
     pub upper: f64,
 }
 
-/// The kinematics of the arm of `model` at `base`, for [`World`]'s construction.
-pub(super) fn arm_kinematics(model: &ArmModel, base: DPose3) -> ArmKinematics {
-    ArmKinematics::new(model, base)
+/// The simulator's glam pose as the robot model's nalgebra isometry.
+fn isometry(pose: DPose3) -> Isometry3<f64> {
+    let (t, r) = (pose.translation, pose.rotation);
+    Isometry3::from_parts(
+        Translation3::new(t.x, t.y, t.z),
+        UnitQuaternion::from_quaternion(Quaternion::new(r.w, r.x, r.y, r.z)),
+    )
+}
+
+/// The robot model's isometry as the simulator's glam pose.
+fn pose(iso: &Isometry3<f64>) -> DPose3 {
+    let t = iso.translation.vector;
+    let r = iso.rotation.quaternion();
+    DPose3::from_parts(
+        DVec3::new(t.x, t.y, t.z),
+        DQuat::from_xyzw(r.i, r.j, r.k, r.w),
+    )
 }
 
 impl World {
-    /// The arm's kinematics, from the model the multibody was built from.
-    pub fn kinematics(&self) -> &ArmKinematics {
-        &self.kinematics
+    /// The socket tip in the last link's frame: the frame the inverse kinematics places.
+    fn tip_in_last_link(&self) -> Isometry3<f64> {
+        isometry(self.arm.flange_in_link7() * self.tool.tip_in_flange())
+    }
+
+    /// The arm's base in the world.
+    fn arm_base(&self) -> DPose3 {
+        DPose3::from_translation(DVec3::from_array(self.scenario.arm.base_position_m))
     }
 
     /// Moves the arm to `q` at rest without stepping (a teleport: no tick passes, nothing
@@ -73,10 +92,13 @@ impl World {
             .bolts
             .get(self.scenario.pack.target_bolt)
             .map_or(DVec3::ZERO, Bolt::head_top);
-        let tip = self.arm.flange_in_link7() * self.tool.tip_in_flange();
-        let start = self
-            .kinematics
-            .frame_pose(&self.scenario.arm.initial_q, tip);
+        let q0 = JointVector::from(self.scenario.arm.initial_q);
+        let start = self.arm_base()
+            * pose(
+                &self
+                    .kinematics
+                    .body_frame_pose(&q0, &self.tip_in_last_link()),
+            );
         DPose3::from_parts(
             head + DVec3::new(offset[0], offset[1], hover),
             DQuat::from_rotation_z(yaw) * start.rotation,
@@ -87,11 +109,16 @@ impl World {
     /// by inverse kinematics from the present joint positions, and moves the arm there as
     /// [`World::set_joint_positions`] does. Returns the joint positions.
     pub fn place_tool_tip(&mut self, target: DPose3) -> Result<[f64; NUM_JOINTS], IkError> {
-        let tip = self.arm.flange_in_link7() * self.tool.tip_in_flange();
-        let q =
-            self.kinematics
-                .solve(target, tip, &self.joint_positions(), &IkOptions::default())?;
-        // The solver keeps q within the limits.
+        let in_base = isometry(self.arm_base().inverse() * target);
+        let seed = JointVector::from(self.joint_positions());
+        let q = self.kinematics.solve_ik(
+            &in_base,
+            &self.tip_in_last_link(),
+            &seed,
+            &IkOptions::default(),
+        )?;
+        let q: [f64; NUM_JOINTS] = q.into();
+        // The solver keeps q within the URDF's limits, which the drives share.
         self.teleport(&q);
         Ok(q)
     }
