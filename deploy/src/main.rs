@@ -304,7 +304,7 @@ fn run(args: &RunArgs) -> Result<ExitCode> {
 }
 
 fn replay(args: &ReplayArgs) -> Result<ExitCode> {
-    let rec = services::recording::Recording::open(&args.file)?;
+    let rec = recording::Recording::open(&args.file)?;
     let launch = deploy::replay::replay_set(&rec, &LaunchFile::default_set()?)?;
     let (result, _) = run_once(&launch, args.instance.as_deref(), args.reports.as_ref())?;
     let verdict = deploy::replay::verdict(&rec, &result.reports);

@@ -2,7 +2,7 @@
 //! by message, and played back through the real controller, perception and planner.
 //!
 //! Recording adds `--record FILE --record-set JSON` to the simulator's arguments: the
-//! simulator writes every message it sends and receives (see `services::recording`), and the
+//! simulator writes every message it sends and receives (see `recording`), and the
 //! JSON, the rest of the set as launched, goes into the file's header. A replay starts that
 //! set again, with the simulator playing the recording back (`sim --replay FILE`) instead of
 //! simulating, and reads the simulator's report: for each topic the set sends, how many
@@ -12,10 +12,10 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
+use recording::{RecordedProcess, Recording, TopicReplay};
 use serde::Serialize;
 use services::ProcessReport;
 use services::realtime::RtArgs;
-use services::recording::{RecordedProcess, Recording, TopicReplay};
 
 use crate::launch_file::{LaunchFile, ProcessSpec, RunSettings, add_args};
 

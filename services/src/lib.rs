@@ -20,7 +20,6 @@ pub mod participant;
 pub mod peers;
 pub mod process;
 pub mod realtime;
-pub mod recording;
 pub mod shutdown;
 pub mod topics;
 pub mod watchdog;

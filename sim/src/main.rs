@@ -4,11 +4,11 @@
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use robot_side::EpisodeArgs;
-use services::ProcessArgs;
-use services::recording::{
+use recording::{
     RecordWriter, RecordedEpisode, RecordedProcess, RecordedTopic, Recording, RecordingHeader,
 };
+use robot_side::EpisodeArgs;
+use services::ProcessArgs;
 use sim::playback::{Playback, ReplayCheck};
 use sim::{Scenario, World};
 
@@ -103,7 +103,7 @@ struct RunArgs {
     #[arg(long)]
     realtime: bool,
     /// Record every message of the lock-step episode into this file (see
-    /// `services::recording`); `disasm replay FILE` plays it back to the set.
+    /// `recording`); `disasm replay FILE` plays it back to the set.
     #[arg(long, conflicts_with_all = ["realtime", "replay"])]
     record: Option<std::path::PathBuf>,
     /// The other processes of the set as JSON (`[{"name", "binary", "args"}]`), written

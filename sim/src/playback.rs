@@ -9,10 +9,8 @@
 //! A set that reproduces its recording sends the same commands, beliefs, goals, results,
 //! feedback and statuses, in the same order, on the same ticks.
 
+use recording::{BusTap, Divergence, RecordedTopic, Recording, TopicReplay, first_difference};
 use services::process::BodyError;
-use services::recording::{
-    BusTap, Divergence, RecordedTopic, Recording, TopicReplay, first_difference,
-};
 use shared_types::{
     CameraId, CoarseBolts, DepthFrame, GroundTruthSample, JointCommand, PlannerStatus,
     PredicateBelief, PrimitiveFeedback, PrimitiveGoal, PrimitiveResult, RobotState, SurveyRequest,

@@ -18,13 +18,13 @@
 
 use std::time::{Duration, Instant};
 
+use recording::{BusTap, RecordWriter, RecordedTopic, frame_bytes, message_bytes};
 use robot_side::EpisodeConfig;
 use robot_side::ports::{RobotSidePorts, frame_buffers};
 use services::clock::{monotonic_ns, since_ns};
 use services::lockstep::{LockstepError, await_tick};
 use services::metrics::StreamHash;
 use services::process::{BodyError, ProcessContext};
-use services::recording::{BusTap, RecordWriter, RecordedTopic, frame_bytes, message_bytes};
 use services::{LatencyHistogram, OpenError, ProcessReport, Receiver, Sender, topics};
 use shared_types::{
     CameraId, CoarseBolts, DepthFrame, GroundTruthSample, JointCommand, PlanState, PlannerStatus,

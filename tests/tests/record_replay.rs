@@ -6,7 +6,7 @@
 use std::path::Path;
 use std::time::Duration;
 
-use services::recording::{BusTap, RecordWriter, RecordedTopic, Recording, message_bytes};
+use recording::{BusTap, RecordWriter, RecordedTopic, Recording, message_bytes};
 use shared_types::JointCommand;
 use system_tests::*;
 

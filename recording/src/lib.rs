@@ -34,8 +34,8 @@ use shared_types::{
     SurveyRequest, TaskSpec,
 };
 
-use crate::bus::TypeInfo;
-use crate::topics;
+use services::bus::TypeInfo;
+use services::topics;
 
 /// The file's first bytes.
 pub const MAGIC: &[u8; 11] = b"DISASM-REC\n";
