@@ -15,9 +15,10 @@
 //! and the unknown objects near it.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 use perception::global_bolts::{GlobalAccumulator, GlobalBoltsConfig, GlobalEstimate};
+use services::LatencyHistogram;
 use shared_types::{CameraId, DepthFrame, NUM_JOINTS};
 use sim::{Scenario, World};
 
@@ -62,7 +63,6 @@ fn truth(s: &Scenario, seed: u64, w: &World, q: &[f64; NUM_JOINTS]) -> Vec<([f64
         .collect()
 }
 
-#[derive(Default)]
 struct Row {
     clear: usize,
     found_clear: usize,
@@ -73,7 +73,29 @@ struct Row {
     max_any: f64,
     xy: (usize, usize),
     z: (usize, usize),
-    times: Vec<Duration>,
+    times: LatencyHistogram,
+}
+
+impl Default for Row {
+    fn default() -> Self {
+        Self {
+            clear: 0,
+            found_clear: 0,
+            found_debris: 0,
+            debris: 0,
+            false_det: 0,
+            clear_errors: Vec::new(),
+            max_any: 0.0,
+            xy: (0, 0),
+            z: (0, 0),
+            times: LatencyHistogram::new("estimate"),
+        }
+    }
+}
+
+/// Nanoseconds since `t`.
+fn elapsed_ns(t: Instant) -> u64 {
+    u64::try_from(t.elapsed().as_nanos()).unwrap_or(u64::MAX)
 }
 
 impl Row {
@@ -148,7 +170,7 @@ fn main() {
         .iter()
         .map(|_| ns.iter().map(|_| Row::default()).collect())
         .collect();
-    let mut add_times = Vec::new();
+    let mut add_times = LatencyHistogram::new("add");
     let mut frame = Box::new(DepthFrame::empty(CameraId::Global, 1, 1).unwrap());
     for seed in 1..=seeds {
         let mut q = scenario.arm.initial_q;
@@ -163,22 +185,21 @@ fn main() {
             w.render(CameraId::Global, &mut frame);
             let t = Instant::now();
             acc.add(&frame).unwrap();
-            add_times.push(t.elapsed());
+            add_times.record_ns(elapsed_ns(t));
             let Some(r) = ns.iter().position(|&n| n == k) else {
                 continue;
             };
             for (c, (_, config)) in configs.iter().enumerate() {
                 let t = Instant::now();
                 let est = acc.estimate(config).unwrap();
-                rows[c][r].times.push(t.elapsed());
+                rows[c][r].times.record_ns(elapsed_ns(t));
                 rows[c][r].score(&est, &bolts);
             }
         }
     }
-    add_times.sort();
     println!(
-        "{seeds} seeds; add: median {:?}",
-        add_times[add_times.len() / 2]
+        "{seeds} seeds; add: median {:.1} us",
+        add_times.summary().p50_us
     );
     for ((title, _), rows) in configs.iter().zip(&mut rows) {
         println!("{title}");
@@ -193,14 +214,13 @@ fn main() {
             "any mm",
             "xy<2s",
             "z<2s",
-            "estimate"
+            "est. ms"
         );
         for (n, row) in ns.iter().zip(rows.iter_mut()) {
-            row.times.sort();
             let e = &row.clear_errors;
             let pct = |(a, b): (usize, usize)| 100.0 * a as f64 / b.max(1) as f64;
             println!(
-                "{n:>4} {:>5}/{:<6} {:>4}/{:<4} {:>6} {:>9.2} {:>8.2} {:>8.2} {:>6.1}% {:>6.1}% {:>10.1?}",
+                "{n:>4} {:>5}/{:<6} {:>4}/{:<4} {:>6} {:>9.2} {:>8.2} {:>8.2} {:>6.1}% {:>6.1}% {:>10.2}",
                 row.found_clear,
                 row.clear,
                 row.found_debris,
@@ -211,7 +231,7 @@ fn main() {
                 1e3 * row.max_any,
                 pct(row.xy),
                 pct(row.z),
-                row.times[row.times.len() / 2],
+                row.times.summary().p50_us / 1e3,
             );
         }
     }

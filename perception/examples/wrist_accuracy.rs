@@ -12,16 +12,24 @@ use std::time::Instant;
 
 use glamx::DVec3;
 use perception::geometry::WristGeometry;
+use services::LatencyHistogram;
 use shared_types::{CameraId, DepthFrame};
 use sim::noise::NoiseSpec;
 use sim::rng::{Rng, Stream};
 use sim::{Scenario, World};
 
+/// Quantile of sorted errors. The errors are floats (mm to the micrometre, ratios to the
+/// hundredth) that hdrhistogram, integers at 3 significant digits, cannot hold exactly.
 fn quantile(sorted: &[f64], p: f64) -> f64 {
     sorted
         .get(((sorted.len() as f64 - 1.0) * p).round() as usize)
         .copied()
         .unwrap_or(f64::NAN)
+}
+
+/// Nanoseconds since `t`.
+fn elapsed_ns(t: Instant) -> u64 {
+    u64::try_from(t.elapsed().as_nanos()).unwrap_or(u64::MAX)
 }
 
 fn main() {
@@ -51,7 +59,9 @@ fn main() {
             }
             let mut rng = Rng::new(7, Stream::Obstacles);
             let (mut lateral, mut axial, mut ratio) = (Vec::new(), Vec::new(), Vec::new());
-            let (mut render_ms, mut estimate_ms, mut missed) = (Vec::new(), Vec::new(), 0);
+            let mut render = LatencyHistogram::new("render");
+            let mut estimate = LatencyHistogram::new("estimate");
+            let mut missed = 0;
             for i in 0..n {
                 let mut w = World::with_arm(&s, &model, i as u64).unwrap();
                 let head = w.bolts()[0].head_top();
@@ -63,11 +73,11 @@ fn main() {
                     .unwrap();
                 let t = Instant::now();
                 w.render(CameraId::Wrist, &mut frame);
-                render_ms.push(t.elapsed().as_secs_f64() * 1e3);
+                render.record_ns(elapsed_ns(t));
                 let truth = w.socket_tip_pose().inverse().transform_point(head);
                 let t = Instant::now();
                 let scene = est.estimate(&frame).unwrap();
-                estimate_ms.push(t.elapsed().as_secs_f64() * 1e3);
+                estimate.record_ns(elapsed_ns(t));
                 let Some(h) = scene.head else {
                     missed += 1;
                     continue;
@@ -78,13 +88,7 @@ fn main() {
                 ratio.push(e.x.abs() / h.std.x);
                 ratio.push(e.y.abs() / h.std.y);
             }
-            for v in [
-                &mut lateral,
-                &mut axial,
-                &mut ratio,
-                &mut render_ms,
-                &mut estimate_ms,
-            ] {
+            for v in [&mut lateral, &mut axial, &mut ratio] {
                 v.sort_by(f64::total_cmp);
             }
             let rms =
@@ -100,8 +104,8 @@ fn main() {
                 quantile(&axial, 1.0),
                 quantile(&ratio, 0.5),
                 quantile(&ratio, 0.95),
-                quantile(&render_ms, 0.5),
-                quantile(&estimate_ms, 0.5),
+                render.summary().p50_us / 1e3,
+                estimate.summary().p50_us / 1e3,
             );
         }
     }
