@@ -78,14 +78,14 @@ impl<'a> Classifier<'a> {
 
     /// Sets the class of blob `id`'s pixels.
     fn mark(&mut self, id: usize, class: u8) {
-        for &i in &self.blobs.pixels[id] {
-            self.img.class[i] = class;
+        for &i in self.blobs.pixels(id) {
+            self.img.class[i as usize] = class;
         }
     }
 
     /// Records blob `id` as an unknown object and marks its pixels `class`.
     fn unknown_object(&mut self, id: usize, reason: UnknownReason, class: u8) {
-        let object = self.object(&self.blobs.pixels[id], reason);
+        let object = self.object(self.blobs.pixels(id), reason);
         self.unknown.push(object);
         self.mark(id, class);
     }
@@ -98,19 +98,18 @@ impl<'a> Classifier<'a> {
         let w = self.pts.view.width;
         let mut head_like = Vec::new();
         let blobs = self.blobs;
-        let mut blob_score = Vec::with_capacity(blobs.pixels.len());
-        for (id, pix) in blobs.pixels.iter().enumerate() {
+        let mut blob_score = Vec::with_capacity(blobs.len());
+        for id in 0..blobs.len() {
+            let pix = blobs.pixels(id);
             let (height, sigma) = (&self.img.height, &self.img.sigma);
             let k = pix.len();
-            let zsum: f64 = pix.iter().map(|&i| height[i] / sigma[i]).sum();
-            let zmax = pix
-                .iter()
-                .map(|&i| height[i] / sigma[i])
-                .fold(f64::NEG_INFINITY, f64::max);
+            let z = |i: u32| height[i as usize] / sigma[i as usize];
+            let zsum: f64 = pix.iter().map(|&i| z(i)).sum();
+            let zmax = pix.iter().map(|&i| z(i)).fold(f64::NEG_INFINITY, f64::max);
             let score = zsum / (k as f64).sqrt();
             let centroid = pix
                 .iter()
-                .map(|&i| self.pts.on_plane(&self.cover.plane, i))
+                .map(|&i| self.pts.on_plane(&self.cover.plane, i as usize))
                 .sum::<Vector3<f64>>()
                 / k as f64;
             blob_score.push((score.max(zmax), centroid));
@@ -124,7 +123,8 @@ impl<'a> Classifier<'a> {
                 || v1 - v0 + 1 > MAX_HEAD_EXTENT;
             let too_tall = pix
                 .iter()
-                .any(|&i| height[i] > hmax && height[i] - hmax > 3.0 * sigma[i]);
+                .map(|&i| i as usize)
+                .any(|i| height[i] > hmax && height[i] - hmax > 3.0 * sigma[i]);
             if too_large || too_tall {
                 let reason = if too_large {
                     UnknownReason::TooLarge
@@ -240,7 +240,7 @@ impl<'a> Classifier<'a> {
                 sigma: std::array::from_fn(|a| cov[(a, a)].max(0.0).sqrt()),
                 covariance,
                 height_m: f.height,
-                pixels: self.blobs.pixels[c.id].len(),
+                pixels: self.blobs.pixels(c.id).len(),
                 significance: f.significance,
             });
         }
@@ -248,12 +248,12 @@ impl<'a> Classifier<'a> {
     }
 
     /// The unknown object of pixels `pix`: centroid, extent and top of their points.
-    fn object(&self, pix: &[usize], reason: UnknownReason) -> UnknownObject {
+    fn object(&self, pix: &[u32], reason: UnknownReason) -> UnknownObject {
         let mut sum = Vector3::zeros();
         let mut lo = [f64::INFINITY; 2];
         let mut hi = [f64::NEG_INFINITY; 2];
         let mut top = f64::NEG_INFINITY;
-        for &i in pix {
+        for i in pix.iter().map(|&i| i as usize) {
             let p = self.pts.points[i];
             sum += p;
             for a in 0..2 {

@@ -81,8 +81,8 @@ impl Window {
         h0: f64,
         circumradius: f64,
     ) -> Option<Self> {
-        let pix = &blobs.pixels[id];
-        let (blob_of, labels, height, sigma) = (&blobs.of, &img.class, &img.height, &img.sigma);
+        let pix = blobs.pixels(id);
+        let (labels, height, sigma) = (&img.class, &img.height, &img.sigma);
         let w = pts.view.width;
         let (u0, u1, v0, v1) = extent(pix, w);
         let ua = u0.saturating_sub(WINDOW_MARGIN);
@@ -96,14 +96,15 @@ impl Window {
         for v in va..=vb {
             for u in ua..=ub {
                 let i = v * w + u;
-                let other = blob_of[i] != usize::MAX && blob_of[i] != id && labels[i] != WEAK;
+                let blob = blobs.of(i);
+                let other = blob.is_some_and(|b| b != id) && labels[i] != WEAK;
                 if !pts.valid[i] || other || labels[i] == OBJECT || labels[i] == BELOW {
                     continue;
                 }
                 let wt = 1.0 / (sigma[i] * sigma[i]);
                 let at = LEVELS
                     .map(|f| frame.coords(ray_at(&pts.view.origin, &pts.rays[i], plane, f * h0)));
-                if blob_of[i] == id {
+                if blob == Some(id) {
                     let z = (height[i] / sigma[i]).max(0.0);
                     start[0] += z * at[0][0];
                     start[1] += z * at[0][1];
@@ -127,7 +128,7 @@ impl Window {
         }
         let pixel_sigma = pix
             .iter()
-            .copied()
+            .map(|&i| i as usize)
             .max_by(|&a, &b| {
                 (height[a] / sigma[a])
                     .partial_cmp(&(height[b] / sigma[b]))

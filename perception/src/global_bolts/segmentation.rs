@@ -3,6 +3,7 @@
 
 use super::back_projection::BackProjection;
 use super::cover_plane::Cover;
+use crate::geometry::Components;
 
 /// No return.
 pub(super) const NO_DATA: u8 = 0;
@@ -67,58 +68,38 @@ impl HeightImage {
 
 /// The 8-connected blobs of [`CANDIDATE`] pixels, in raster order of their first pixel.
 pub(super) struct Blobs {
-    /// Blob of each pixel, `usize::MAX` for none.
-    pub(super) of: Vec<usize>,
-    /// Pixels of each blob.
-    pub(super) pixels: Vec<Vec<usize>>,
+    components: Components,
 }
 
 impl Blobs {
-    /// The blobs of the candidates of `class`, a `w` x `h` image.
+    /// The blobs of the candidates of `class`, a `w` x `h` image; every blob is kept.
     pub(super) fn find(class: &[u8], w: usize, h: usize) -> Self {
-        let n = class.len();
-        let mut blob_of = vec![usize::MAX; n];
-        let mut blobs: Vec<Vec<usize>> = Vec::new();
-        let mut stack = Vec::new();
-        for seed in 0..n {
-            if class[seed] != CANDIDATE || blob_of[seed] != usize::MAX {
-                continue;
-            }
-            let id = blobs.len();
-            let mut pix = Vec::new();
-            blob_of[seed] = id;
-            stack.push(seed);
-            while let Some(i) = stack.pop() {
-                pix.push(i);
-                let (u, v) = (i % w, i / w);
-                for dv in -1i64..=1 {
-                    for du in -1i64..=1 {
-                        let (uu, vv) = (u as i64 + du, v as i64 + dv);
-                        if uu < 0 || vv < 0 || uu >= w as i64 || vv >= h as i64 {
-                            continue;
-                        }
-                        let j = vv as usize * w + uu as usize;
-                        if class[j] == CANDIDATE && blob_of[j] == usize::MAX {
-                            blob_of[j] = id;
-                            stack.push(j);
-                        }
-                    }
-                }
-            }
-            blobs.push(pix);
-        }
-        Self {
-            of: blob_of,
-            pixels: blobs,
-        }
+        let mut components = Components::with_limit(class.len(), class.len());
+        components.label(w, h, |i| class[i] == CANDIDATE);
+        Self { components }
+    }
+
+    /// Number of blobs.
+    pub(super) fn len(&self) -> usize {
+        self.components.count()
+    }
+
+    /// The blob (`0..len`) of pixel `i`, if any.
+    pub(super) fn of(&self, i: usize) -> Option<usize> {
+        self.components.of(i).checked_sub(1)
+    }
+
+    /// The pixels of blob `id`, in the order the fill reached them.
+    pub(super) fn pixels(&self, id: usize) -> &[u32] {
+        self.components.pixels(id + 1)
     }
 }
 
 /// Column and row ranges of a blob: first and last column, first and last row.
-pub(super) fn extent(pix: &[usize], w: usize) -> (usize, usize, usize, usize) {
+pub(super) fn extent(pix: &[u32], w: usize) -> (usize, usize, usize, usize) {
     let mut e = (usize::MAX, 0, usize::MAX, 0);
     for &i in pix {
-        let (u, v) = (i % w, i / w);
+        let (u, v) = (i as usize % w, i as usize / w);
         e = (e.0.min(u), e.1.max(u), e.2.min(v), e.3.max(v));
     }
     e
