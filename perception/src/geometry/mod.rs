@@ -37,7 +37,10 @@ use shared_types::{
 pub use components::Components;
 pub use hex_fit::{HexFit, HexFitOptions, fit_hex};
 pub use mount::{CameraMount, MountError};
-pub use plane::{Plane, PlaneFit, PlaneFitOptions, fit_plane};
+pub use plane::{
+    Plane, PlaneFit, PlaneFitOptions, PlaneSearch, PointSet, WeightedPlaneFit, fit_plane,
+    refine_plane, search_plane,
+};
 
 /// The bolt head looked for: a regular hex prism standing on the pack.
 #[derive(Debug, Clone, Copy, PartialEq)]

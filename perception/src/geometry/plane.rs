@@ -2,9 +2,14 @@
 //! least squares over its inliers.
 //!
 //! Deterministic (a fixed-seed generator picks the samples), so the same frame gives the same
-//! plane, and allocation-free: it reads the points in place.
+//! plane, and allocation-free: it reads the points in place. [`fit_plane`] is the wrist
+//! camera's fit; its two steps, [`search_plane`] (RANSAC with a per-point inlier band) and
+//! [`refine_plane`] (weighted least squares), are public so the global camera's cover fit
+//! composes them with its own noise model.
 
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
+use rand_core::{Rng, SeedableRng};
+use rand_xoshiro::SplitMix64;
 
 /// A plane `normal . p = offset`, `normal` a unit vector.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -38,6 +43,26 @@ impl Plane {
     }
 }
 
+/// Points a plane is fitted to, addressed by index, read in place: the wrist camera keeps
+/// them as `f32`, the global camera's mean image as `f64`.
+pub trait PointSet {
+    /// Point `i`, m.
+    fn point(&self, i: u32) -> Vector3<f64>;
+}
+
+impl PointSet for [[f32; 3]] {
+    fn point(&self, i: u32) -> Vector3<f64> {
+        let p = self[i as usize];
+        Vector3::new(p[0] as f64, p[1] as f64, p[2] as f64)
+    }
+}
+
+impl PointSet for [Vector3<f64>] {
+    fn point(&self, i: u32) -> Vector3<f64> {
+        self[i as usize]
+    }
+}
+
 /// Settings of [`fit_plane`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PlaneFitOptions {
@@ -64,6 +89,20 @@ impl Default for PlaneFitOptions {
     }
 }
 
+/// How [`search_plane`] looks for a plane.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlaneSearch {
+    /// Samples of three points tried.
+    pub iterations: usize,
+    /// At most about this many points score each candidate (a stride through the rest).
+    pub score_points: usize,
+    /// Candidate normals are turned towards this point (the camera centre), m.
+    pub viewpoint: Vector3<f64>,
+    /// A unit "up" and the cosine of the largest tilt from it a candidate's normal may have;
+    /// `None` takes any.
+    pub tilt: Option<(Vector3<f64>, f64)>,
+}
+
 /// A fitted plane and how well it fits.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PlaneFit {
@@ -71,55 +110,112 @@ pub struct PlaneFit {
     pub plane: Plane,
     /// Points within the final inlier band.
     pub inliers: usize,
-    /// Root-mean-square distance of the inliers from the plane, m.
+    /// Root-mean-square distance of the inliers from the plane, m (weighted, for a weighted
+    /// fit).
     pub rms_m: f64,
 }
 
-/// A small fixed-seed generator (64-bit LCG, upper bits), so the samples never change.
-struct Lcg(u64);
+/// The result of [`refine_plane`]: the fit and the sum of its inliers' weights, which a
+/// weighted fit's offset variance needs (the number of inliers when every weight is 1).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WeightedPlaneFit {
+    /// The plane and its inliers.
+    pub fit: PlaneFit,
+    /// Sum of the inliers' weights.
+    pub weight: f64,
+}
 
-impl Lcg {
-    fn below(&mut self, n: usize) -> usize {
-        self.0 = self
-            .0
-            .wrapping_mul(6_364_136_223_846_793_005)
-            .wrapping_add(1_442_695_040_888_963_407);
-        ((self.0 >> 33) as usize) % n.max(1)
+/// A uniform index below `n` (n >= 1) from the high bits of the next draw (multiply-shift:
+/// no modulo of the low bits).
+fn below(rng: &mut SplitMix64, n: usize) -> usize {
+    ((u128::from(rng.next_u64()) * n as u128) >> 64) as usize
+}
+
+/// The candidate plane through three points of `which` that the most points support, with
+/// that support; `None` with fewer than three points or no acceptable candidate. Point `i`
+/// supports a candidate when it lies within `band(candidate, i)` of it; a stride through
+/// `which` keeps about [`PlaneSearch::score_points`] of them scoring. Samples come from
+/// `rng`, so a caller searching several times goes on with the same generator.
+pub fn search_plane<P: PointSet + ?Sized>(
+    points: &P,
+    which: &[u32],
+    search: &PlaneSearch,
+    rng: &mut SplitMix64,
+    band: impl Fn(&Plane, u32) -> f64,
+) -> Option<(Plane, usize)> {
+    if which.len() < 3 {
+        return None;
     }
+    let stride = which.len().div_ceil(search.score_points.max(1)).max(1);
+    let viewpoint = &search.viewpoint;
+    let mut best: Option<(usize, Plane)> = None;
+    for _ in 0..search.iterations {
+        let a = points.point(which[below(rng, which.len())]);
+        let b = points.point(which[below(rng, which.len())]);
+        let c = points.point(which[below(rng, which.len())]);
+        let cross = (b - a).cross(&(c - a));
+        let norm = cross.norm();
+        // Three (nearly) collinear points fix no plane.
+        if norm.is_nan() || norm < 1e-9 {
+            continue;
+        }
+        let mut normal = cross / norm;
+        if normal.dot(&(viewpoint - a)) < 0.0 {
+            normal = -normal;
+        }
+        if let Some((up, min_cos)) = &search.tilt
+            && normal.dot(up).abs() < *min_cos
+        {
+            continue;
+        }
+        let plane = Plane {
+            normal,
+            offset: normal.dot(&a),
+        };
+        let support = which
+            .iter()
+            .step_by(stride)
+            .filter(|&&i| plane.height(&points.point(i)).abs() <= band(&plane, i))
+            .count();
+        if best.is_none_or(|(s, _)| support > s) {
+            best = Some((support, plane));
+        }
+    }
+    best.map(|(support, plane)| (plane, support))
 }
 
-fn point(points: &[[f32; 3]], i: u32) -> Vector3<f64> {
-    let p = points[i as usize];
-    Vector3::new(p[0] as f64, p[1] as f64, p[2] as f64)
-}
-
-/// Least-squares plane through the points of `which` within `band` of `plane`, oriented
-/// towards `toward`, with the count and RMS of those points about it. One pass: the mean and
-/// the scatter matrix from running sums (in f64, points within metres of the origin lose
-/// nothing that matters at sub-micrometre noise).
-fn refine(
-    points: &[[f32; 3]],
+/// Least-squares plane through the points of `which` within `band(i)` of `plane`, each
+/// weighted by `weight(i)`, oriented towards `toward`, with the count, weighted RMS and
+/// weight sum of those points about it; `None` with fewer than three of them or no positive
+/// finite weight. One pass: the mean and the scatter matrix from running sums (in f64,
+/// points within metres of the origin lose nothing that matters at sub-micrometre noise).
+pub fn refine_plane<P: PointSet + ?Sized>(
+    points: &P,
     which: &[u32],
     plane: &Plane,
-    band: f64,
     toward: &Vector3<f64>,
-) -> Option<PlaneFit> {
+    band: impl Fn(u32) -> f64,
+    weight: impl Fn(u32) -> f64,
+) -> Option<WeightedPlaneFit> {
     let mut n = 0usize;
+    let mut total = 0.0;
     let mut sum = Vector3::zeros();
     let mut sum_sq = Matrix3::zeros();
     for &i in which {
-        let p = point(points, i);
-        if plane.height(&p).abs() <= band {
+        let p = points.point(i);
+        if plane.height(&p).abs() <= band(i) {
+            let w = weight(i);
             n += 1;
-            sum += p;
-            sum_sq += p * p.transpose();
+            total += w;
+            sum += p * w;
+            sum_sq += p * p.transpose() * w;
         }
     }
-    if n < 3 {
+    if n < 3 || !total.is_finite() || total <= 0.0 {
         return None;
     }
-    let mean = sum / n as f64;
-    let cov = sum_sq / n as f64 - mean * mean.transpose();
+    let mean = sum / total;
+    let cov = sum_sq / total - mean * mean.transpose();
     let eig = SymmetricEigen::new(cov);
     let k = eig.eigenvalues.imin();
     let mut normal: Vector3<f64> = eig.eigenvectors.column(k).into_owned();
@@ -128,13 +224,14 @@ fn refine(
     }
     // The mean squared distance from the plane through the mean is n^T C n.
     let ms = normal.dot(&(cov * normal)).max(0.0);
-    Some(PlaneFit {
-        plane: Plane {
-            normal,
-            offset: normal.dot(&mean),
+    let offset = normal.dot(&mean);
+    offset.is_finite().then_some(WeightedPlaneFit {
+        fit: PlaneFit {
+            plane: Plane { normal, offset },
+            inliers: n,
+            rms_m: ms.sqrt(),
         },
-        inliers: n,
-        rms_m: ms.sqrt(),
+        weight: total,
     })
 }
 
@@ -148,47 +245,23 @@ pub fn fit_plane(
     viewpoint: &Vector3<f64>,
     options: &PlaneFitOptions,
 ) -> Option<PlaneFit> {
-    if which.len() < 3 {
-        return None;
-    }
     let min_cos = options.max_tilt_rad.cos();
-    let stride = which.len().div_ceil(options.score_points.max(1)).max(1);
-    let mut rng = Lcg(0x05ee_d0f9_1a7e);
-    let mut best: Option<(usize, Plane)> = None;
-    for _ in 0..options.iterations {
-        let a = point(points, which[rng.below(which.len())]);
-        let b = point(points, which[rng.below(which.len())]);
-        let c = point(points, which[rng.below(which.len())]);
-        let cross = (b - a).cross(&(c - a));
-        let norm = cross.norm();
-        if norm < 1e-9 {
-            continue;
-        }
-        let mut normal = cross / norm;
-        if normal.dot(&(viewpoint - a)) < 0.0 {
-            normal = -normal;
-        }
-        if normal.dot(up).abs() < min_cos {
-            continue;
-        }
-        let plane = Plane {
-            normal,
-            offset: normal.dot(&a),
-        };
-        let support = which
-            .iter()
-            .step_by(stride)
-            .filter(|&&i| plane.height(&point(points, i)).abs() <= options.inlier_m)
-            .count();
-        if best.is_none_or(|(s, _)| support > s) {
-            best = Some((support, plane));
-        }
-    }
-    let (_, plane) = best?;
-    let first = refine(points, which, &plane, options.inlier_m, viewpoint)?;
+    let search = PlaneSearch {
+        iterations: options.iterations,
+        score_points: options.score_points,
+        viewpoint: *viewpoint,
+        tilt: Some((*up, min_cos)),
+    };
+    // A fixed seed: the same frame always gives the same samples.
+    let mut rng = SplitMix64::seed_from_u64(0x05ee_d0f9_1a7e);
+    let (plane, _) = search_plane(points, which, &search, &mut rng, |_, _| options.inlier_m)?;
+    let refine = |plane: &Plane, band: f64| {
+        refine_plane(points, which, plane, viewpoint, |_| band, |_| 1.0).map(|r| r.fit)
+    };
+    let first = refine(&plane, options.inlier_m)?;
     // A second pass with a band matched to the noise the first one found.
     let band = (4.0 * first.rms_m).clamp(0.5e-3, options.inlier_m);
-    let fit = refine(points, which, &first.plane, band, viewpoint)?;
+    let fit = refine(&first.plane, band)?;
     (fit.plane.normal.dot(up) >= min_cos).then_some(fit)
 }
 
