@@ -2,64 +2,27 @@
 //! nearest the camera is the cover (the floor around the pack often has more pixels), and
 //! weighted total least squares on its inliers refines it, with a noise scale from the
 //! spread of their residuals so a sensor noisier than its model does not make the estimate
-//! over-confident.
+//! over-confident. Both steps are the geometry module's ([`search_plane`], [`refine_plane`]),
+//! given this camera's per-pixel noise as the inlier band and the weights.
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Vector3;
+use rand_core::SeedableRng;
+use rand_xoshiro::SplitMix64;
 
 use super::GlobalBoltsError;
 use super::back_projection::BackProjection;
+pub(super) use crate::geometry::Plane;
+use crate::geometry::{PlaneSearch, refine_plane, search_plane};
 
-/// A plane `normal . p = offset`, normal towards the camera.
-#[derive(Debug, Clone, Copy)]
-pub(super) struct Plane {
-    pub(super) normal: Vector3<f64>,
-    offset: f64,
-}
-
-impl Plane {
-    fn through(
-        a: &Vector3<f64>,
-        b: &Vector3<f64>,
-        c: &Vector3<f64>,
-        eye: &Vector3<f64>,
-    ) -> Option<Self> {
-        let n = (b - a).cross(&(c - a));
-        let len = n.norm();
-        if len.is_nan() || len <= 1e-12 {
-            return None;
-        }
-        Self::oriented(n / len, a, eye)
-    }
-
-    fn oriented(n: Vector3<f64>, p: &Vector3<f64>, eye: &Vector3<f64>) -> Option<Self> {
-        let mut plane = Plane {
-            normal: n,
-            offset: n.dot(p),
-        };
-        if plane.distance(eye) < 0.0 {
-            plane.normal = -plane.normal;
-            plane.offset = -plane.offset;
-        }
-        plane.offset.is_finite().then_some(plane)
-    }
-
-    /// Signed distance of `p` from the plane, positive on the camera's side, m.
-    pub(super) fn distance(&self, p: &Vector3<f64>) -> f64 {
-        self.normal.dot(p) - self.offset
-    }
-}
-
-/// Deterministic xorshift for RANSAC.
-struct XorShift(u64);
-
-impl XorShift {
-    fn below(&mut self, n: usize) -> usize {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        (self.0 % n.max(1) as u64) as usize
-    }
-}
+/// RANSAC samples per plane.
+const SEARCH_ITERATIONS: usize = 128;
+/// Points scoring each candidate, about (a stride through the rest: every 8th of a 128 x 128
+/// image).
+const SCORE_POINTS: usize = 2048;
+/// Planes looked for, at most (the floor, the cover and one more).
+const MAX_PLANES: usize = 3;
+/// Rounds of the weighted refinement, each with the inliers and noise scale of the last.
+const REFINE_ROUNDS: usize = 4;
 
 /// The fitted cover.
 pub(super) struct Cover {
@@ -94,7 +57,7 @@ impl PlaneFrame {
         }
         let e1 = e1.normalize();
         let e2 = n.cross(&e1);
-        let p0 = origin - n * plane.distance(origin);
+        let p0 = origin - n * plane.height(origin);
         Self { p0, e1, e2 }
     }
 
@@ -119,7 +82,7 @@ pub(super) fn ray_at(
 ) -> Vector3<f64> {
     let denom = plane.normal.dot(ray);
     let t = if denom.abs() > 1e-12 {
-        (h - plane.distance(origin)) / denom
+        (h - plane.height(origin)) / denom
     } else {
         0.0
     };
@@ -129,42 +92,35 @@ pub(super) fn ray_at(
 /// The cover plane of the points, its inlier count, the noise scale and the variance of its
 /// offset; [`GlobalBoltsError::NoPlane`] when no plane holds a tenth of the points.
 pub(super) fn fit(pts: &BackProjection) -> Result<Cover, GlobalBoltsError> {
-    let all: Vec<usize> = (0..pts.n).filter(|&i| pts.valid[i]).collect();
+    let all: Vec<u32> = (0..pts.n as u32)
+        .filter(|&i| pts.valid[i as usize])
+        .collect();
     if all.len() < 3 {
         return Err(GlobalBoltsError::NoPlane);
     }
+    let points = &pts.points[..];
     let min_inliers = (all.len() / 10).max(3);
     let eye = pts.view.origin;
-    let mut rng = XorShift(0x9E37_79B9_7F4A_7C15);
+    let search = PlaneSearch {
+        iterations: SEARCH_ITERATIONS,
+        score_points: SCORE_POINTS,
+        viewpoint: eye,
+        tilt: None,
+    };
+    // A fixed seed: the same mean image always gives the same samples.
+    let mut rng = SplitMix64::seed_from_u64(0x9E37_79B9_7F4A_7C15);
+    // A pixel is on a candidate within 3 sigma of its depth noise and a millimetre.
+    let band = |plane: &Plane, i: u32| 3.0 * pts.normal_sigma(plane, i as usize) + 1e-3;
+    let gate = |plane: &Plane, i: u32| plane.height(&points[i as usize]).abs() <= band(plane, i);
     let mut remaining = all.clone();
     let mut planes: Vec<(Plane, usize)> = Vec::new();
-    let gate = |plane: &Plane, i: usize| {
-        plane.distance(&pts.points[i]).abs() <= 3.0 * pts.normal_sigma(plane, i) + 1e-3
-    };
-    for _ in 0..3 {
+    for _ in 0..MAX_PLANES {
         if remaining.len() < min_inliers {
             break;
         }
-        let stride = (remaining.len() / 2000).max(1);
-        let mut best: Option<(Plane, usize)> = None;
-        for _ in 0..128 {
-            let a = remaining[rng.below(remaining.len())];
-            let b = remaining[rng.below(remaining.len())];
-            let c = remaining[rng.below(remaining.len())];
-            let Some(plane) = Plane::through(&pts.points[a], &pts.points[b], &pts.points[c], &eye)
-            else {
-                continue;
-            };
-            let score = remaining
-                .iter()
-                .step_by(stride)
-                .filter(|&&i| gate(&plane, i))
-                .count();
-            if best.is_none_or(|(_, s)| score > s) {
-                best = Some((plane, score));
-            }
-        }
-        let Some((plane, _)) = best else { break };
+        let Some((plane, _)) = search_plane(points, &remaining, &search, &mut rng, band) else {
+            break;
+        };
         let count = remaining.iter().filter(|&&i| gate(&plane, i)).count();
         if count < min_inliers {
             break;
@@ -176,54 +132,40 @@ pub(super) fn fit(pts: &BackProjection) -> Result<Cover, GlobalBoltsError> {
     let (mut plane, _) = planes
         .into_iter()
         .min_by(|a, b| {
-            a.0.distance(&eye)
-                .partial_cmp(&b.0.distance(&eye))
+            a.0.height(&eye)
+                .partial_cmp(&b.0.height(&eye))
                 .unwrap_or(std::cmp::Ordering::Equal)
         })
         .ok_or(GlobalBoltsError::NoPlane)?;
 
-    // Weighted total least squares on the inliers, noise scale from their residuals.
+    // Weighted total least squares on the inliers (within 3 sigma, weights 1 / sigma^2),
+    // noise scale from their residuals.
     let mut scale = 1.0;
     let mut inliers = 0;
     let mut wsum = 0.0;
     let mut residuals = Vec::with_capacity(all.len());
-    for _ in 0..4 {
-        let mut mean = Vector3::zeros();
-        wsum = 0.0;
-        inliers = 0;
-        for &i in &all {
-            let s = scale * pts.normal_sigma(&plane, i);
-            if plane.distance(&pts.points[i]).abs() <= 3.0 * s {
-                let wt = 1.0 / (s * s);
-                mean += pts.points[i] * wt;
-                wsum += wt;
-                inliers += 1;
-            }
-        }
-        if inliers < 3 || wsum.is_nan() || wsum <= 0.0 {
-            return Err(GlobalBoltsError::NoPlane);
-        }
-        mean /= wsum;
-        let mut cov = Matrix3::zeros();
-        for &i in &all {
-            let s = scale * pts.normal_sigma(&plane, i);
-            if plane.distance(&pts.points[i]).abs() <= 3.0 * s {
-                let d = pts.points[i] - mean;
-                cov += d * d.transpose() / (s * s);
-            }
-        }
-        let eig = cov.symmetric_eigen();
-        let k = eig.eigenvalues.imin();
-        let normal = eig.eigenvectors.column(k).into_owned();
-        plane = Plane::oriented(normal, &mean, &eye).ok_or(GlobalBoltsError::NoPlane)?;
+    for _ in 0..REFINE_ROUNDS {
+        let sigma = |i: u32| scale * pts.normal_sigma(&plane, i as usize);
+        let refined = refine_plane(
+            points,
+            &all,
+            &plane,
+            &eye,
+            |i| 3.0 * sigma(i),
+            |i| 1.0 / (sigma(i) * sigma(i)),
+        )
+        .ok_or(GlobalBoltsError::NoPlane)?;
+        plane = refined.fit.plane;
+        inliers = refined.fit.inliers;
+        wsum = refined.weight;
         // Robust spread of the normalised residuals (1.4826 times their median
         // magnitude; the 3-sigma truncation of the inliers lowers it by about 1 %).
         residuals.clear();
         for &i in &all {
-            let s = scale * pts.normal_sigma(&plane, i);
-            let r = plane.distance(&pts.points[i]);
-            if r.abs() <= 3.0 * s {
-                residuals.push((r / pts.normal_sigma(&plane, i)).abs());
+            let s = pts.normal_sigma(&plane, i as usize);
+            let r = plane.height(&points[i as usize]);
+            if r.abs() <= 3.0 * (scale * s) {
+                residuals.push((r / s).abs());
             }
         }
         residuals.sort_by(|a, b| a.partial_cmp(b).unwrap_or(std::cmp::Ordering::Equal));

@@ -46,7 +46,7 @@ impl HeightImage {
             if !pts.valid[i] {
                 continue;
             }
-            height[i] = cover.plane.distance(&pts.points[i]);
+            height[i] = cover.plane.height(&pts.points[i]);
             let s = cover.scale * pts.normal_sigma(&cover.plane, i);
             sigma[i] = (s * s + cover.offset_var).sqrt();
             let z = height[i] / sigma[i];
