@@ -8,19 +8,29 @@ pub(super) fn wilson_hilferty(chi2: f64, dof: f64) -> f64 {
     ((chi2 / dof).cbrt() - (1.0 - s)) / s.sqrt()
 }
 
-/// `ln erfc(x)` for `x >= 0` (Numerical Recipes' Chebyshev fit, relative error < 1.2e-7),
-/// without underflow.
+/// From here on `ln erfc` comes from the asymptotic series, kept because `libm::erfc` turns
+/// subnormal (below 2.2e-308) from 26.54 and returns 0 from 27.23 (measured), where its log
+/// would be -inf and a hypothesis's likelihood NaN. The argument grows with the square root
+/// of the frames averaged: the head fits of the test scenes (240 frames) reach 17.1, so a
+/// longer survey or a quieter camera passes 26.
+const ERFC_TAIL_FROM: f64 = 26.0;
+
+/// `ln erfc(x)` for `x >= 0`, without underflow.
 fn ln_erfc_pos(x: f64) -> f64 {
-    let t = 1.0 / (1.0 + 0.5 * x);
-    let poly = -1.265_512_23
-        + t * (1.000_023_68
-            + t * (0.374_091_96
-                + t * (0.096_784_18
-                    + t * (-0.186_288_06
-                        + t * (0.278_868_07
-                            + t * (-1.135_203_98
-                                + t * (1.488_515_87 + t * (-0.822_152_23 + t * 0.170_872_77))))))));
-    t.ln() - x * x + poly
+    if x < ERFC_TAIL_FROM {
+        libm::erfc(x).ln()
+    } else {
+        ln_erfc_tail(x)
+    }
+}
+
+/// `ln erfc(x)` for large `x` from the asymptotic series
+/// `erfc(x) = exp(-x^2) / (x sqrt(pi)) (1 - t + 3 t^2 - 15 t^3 + 105 t^4 - 945 t^5 ..)`,
+/// `t = 1 / (2 x^2)`: the first omitted term is below 2e-15 from x = 26.
+fn ln_erfc_tail(x: f64) -> f64 {
+    let t = 0.5 / (x * x);
+    let series = 1.0 - t * (1.0 - 3.0 * t * (1.0 - 5.0 * t * (1.0 - 7.0 * t * (1.0 - 9.0 * t))));
+    -x * x - (x * std::f64::consts::PI.sqrt()).ln() + series.ln()
 }
 
 /// `ln Phi(x)`, the standard normal CDF, without underflow.
@@ -30,7 +40,7 @@ fn ln_phi(x: f64) -> f64 {
         ln_erfc_pos(y) - std::f64::consts::LN_2
     } else {
         // Phi(x) = 1 - 0.5 erfc(x / sqrt 2).
-        (1.0 - 0.5 * ln_erfc_pos(-y).exp()).ln()
+        (-0.5 * libm::erfc(-y)).ln_1p()
     }
 }
 
@@ -63,5 +73,30 @@ mod tests {
         assert!(ln_phi_diff(30.0, 31.0).is_finite());
         assert!(ln_phi_diff(-31.0, -30.0).is_finite());
         assert!((wilson_hilferty(40.0, 40.0)).abs() < 0.2);
+    }
+
+    #[test]
+    fn the_tail_series_agrees_with_libm_where_erfc_is_finite() {
+        // From 20 (series terms of 1e-11) to where erfc turns subnormal.
+        let mut x = 20.0;
+        while x < 26.5 {
+            let exact = libm::erfc(x).ln();
+            let tail = ln_erfc_tail(x);
+            assert!(exact.is_finite());
+            assert!(
+                (tail - exact).abs() <= 1e-12 * exact.abs(),
+                "{x}: {tail} {exact}"
+            );
+            x += 0.125;
+        }
+        // Past the switch the log stays finite and keeps falling like -x^2.
+        assert!(libm::erfc(27.5) == 0.0);
+        let (a, b) = (ln_erfc_pos(30.0), ln_erfc_pos(100.0));
+        assert!(a.is_finite() && b.is_finite() && b < a);
+        assert!((b + 1e4 + (100.0 * std::f64::consts::PI.sqrt()).ln()).abs() < 1e-4);
+        // The switch is seamless.
+        let below = ln_erfc_pos(ERFC_TAIL_FROM - 1e-9);
+        let above = ln_erfc_pos(ERFC_TAIL_FROM);
+        assert!((below - above).abs() < 1e-6, "{below} {above}");
     }
 }
