@@ -126,7 +126,8 @@ pub struct WeightedPlaneFit {
 }
 
 /// A uniform index below `n` (n >= 1) from the high bits of the next draw (multiply-shift:
-/// no modulo of the low bits).
+/// no modulo of the low bits). Ours because rand_core has no ranges; `rand` would be a
+/// dependency for this one line.
 fn below(rng: &mut SplitMix64, n: usize) -> usize {
     ((u128::from(rng.next_u64()) * n as u128) >> 64) as usize
 }

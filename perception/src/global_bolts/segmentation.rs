@@ -1,5 +1,6 @@
 //! Segmentation: each pixel's height above the cover and its sigma, the pixel classes the
-//! later steps assign, and the blobs of raised pixels (8-connected) they classify.
+//! later steps assign, and the blobs of raised pixels (8-connected, the geometry module's
+//! [`Components`]) they classify.
 
 use super::back_projection::BackProjection;
 use super::cover_plane::Cover;
