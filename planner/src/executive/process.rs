@@ -1,0 +1,164 @@
+//! The planner process on the bus: follows perception's beliefs, waits for the task, feeds
+//! the executive every result once the belief about its frame is in, sends its goals and
+//! survey requests, and reports what it did when the episode ends. All the deciding is the
+//! executive's; this loop only moves messages and measures latencies.
+
+use std::time::Duration;
+
+use services::process::{BodyError, ProcessContext};
+use shared_types::{CoarseBolts, Header, PlanState, PlannerStatus, PrimitiveResult};
+
+use super::Method;
+use super::state_machine::{Decision, Executive};
+use crate::ast::Domain;
+
+/// How long the executive waits for a result between checks for beliefs and the episode's
+/// end: short, because in lock-step the simulator holds time until the answer.
+const POLL: Duration = Duration::from_millis(1);
+
+/// The planner process: follows the beliefs, waits for the task, and runs the executive until
+/// it finishes, then follows the episode to its end.
+pub fn run(
+    ctx: &mut ProcessContext,
+    domain: Domain,
+    method: Method,
+    peer_timeout: Duration,
+    startup: Duration,
+) -> std::result::Result<(), BodyError> {
+    use services::clock::since_ns;
+    use services::{EpisodeFollower, LatencyHistogram, topics};
+
+    let p = &ctx.participant;
+    let belief_rx = p.receiver(&topics::BELIEF)?;
+    let task_rx = p.receiver(&topics::TASK)?;
+    let result_rx = p.receiver(&topics::PRIMITIVE_RESULT)?;
+    let bolts_rx = p.receiver(&topics::COARSE_BOLTS)?;
+    let mut survey_tx = p.sender(&topics::SURVEY_REQUEST)?;
+    // Inputs connected before outputs exist: the robot side starts when it sees our outputs.
+    belief_rx.connect(startup, &ctx.stop)?;
+    let mut status_tx = p.sender(&topics::PLANNER_STATUS)?;
+    // Its existence tells the simulator we are up.
+    let mut goal_tx = p.sender(&topics::PRIMITIVE_GOAL)?;
+    let mut follower = EpisodeFollower::new(p, &ctx.stop, peer_timeout, startup)?;
+    let mut hop = LatencyHistogram::new("belief->planner");
+    let mut think = LatencyHistogram::new("planner decision");
+    let mut log = crate::belief_log::BeliefLog::default();
+    let mut exec: Option<Executive> = None;
+    let mut finished: Option<PlanState> = None;
+    let mut started = false;
+    let mut waiting: Option<PrimitiveResult> = None;
+    let mut survey_answer: Option<CoarseBolts> = None;
+
+    let result: std::result::Result<(), BodyError> = loop {
+        let mut heard = false;
+        while let Some(b) = belief_rx.try_recv()? {
+            hop.record_ns(since_ns(b.header.stamp_ns));
+            log.push(b);
+            heard = true;
+        }
+        if exec.is_none()
+            && let Some(task) = task_rx.try_recv()?
+        {
+            exec = Some(Executive::with_method(domain.clone(), task, method));
+        }
+        // Kept until the executive asks: the answer can come before the hold's result.
+        while let Some(a) = bolts_rx.try_recv()? {
+            heard = true;
+            survey_answer = Some(a);
+        }
+        let mut decision = None;
+        if let (Some(e), Some(belief)) = (exec.as_mut(), log.latest) {
+            let t0 = services::clock::monotonic_ns();
+            if !started {
+                started = true;
+                decision = Some(e.start(&belief)?);
+            } else if e.awaiting_survey().is_some() {
+                // The sim holds time until we answer: the belief is that of the hold's end.
+                if let Some(a) = survey_answer.take() {
+                    decision = e.on_survey(&a, &belief)?;
+                } else {
+                    std::thread::sleep(POLL);
+                }
+            } else if waiting.is_none()
+                && let Some(r) = result_rx.recv_timeout(POLL)?
+            {
+                heard = true;
+                waiting = Some(r);
+            }
+            // A result is answered once the belief about its frame is in.
+            if let Some(r) = waiting
+                && belief.header.tick >= e.frame_for(r.header.tick)
+            {
+                waiting = None;
+                decision = e.on_result(&r, &belief)?;
+            } else if waiting.is_some() {
+                std::thread::sleep(POLL);
+            }
+            if decision.is_some() {
+                think.record_ns(since_ns(t0));
+            }
+        } else {
+            std::thread::sleep(POLL);
+        }
+        match decision {
+            Some(Decision::Dispatch(goal)) => goal_tx.send(&goal)?,
+            // The request goes first: perception reads it before any frame of the hold.
+            Some(Decision::Survey(request, goal)) => {
+                survey_tx.send(&request)?;
+                goal_tx.send(&goal)?;
+            }
+            Some(Decision::AwaitSurvey(id)) => tracing::debug!(survey = id, "awaiting the survey"),
+            Some(Decision::Finish(state)) => {
+                let steps = exec.as_ref().map_or(0, |e| e.steps().len() as u32);
+                status_tx.send(&PlannerStatus {
+                    header: Header::default(),
+                    steps,
+                    state: state.to_raw(),
+                })?;
+                tracing::info!(?state, steps, "plan finished");
+                finished = Some(state);
+            }
+            None => {}
+        }
+        if heard {
+            follower.heard();
+        } else {
+            match follower.keep_waiting() {
+                Ok(true) => {}
+                Ok(false) => {
+                    // The episode is over: what perception sent before its end still counts.
+                    while let Some(b) = belief_rx.try_recv()? {
+                        log.push(b);
+                    }
+                    break Ok(());
+                }
+                Err(e) => break Err(e.into()),
+            }
+        }
+    };
+    let r = &mut ctx.report;
+    r.count("beliefs", log.seq.received);
+    r.count("beliefs_out_of_order", log.out_of_order);
+    r.count("beliefs_missed", log.seq.missed);
+    if let Some(e) = &exec {
+        r.count("steps", e.steps().len() as u64);
+        let removed = e.bolts_done().iter().filter(|b| b.removed).count() as u64;
+        r.count("bolts_removed", removed);
+        r.count("bolts_given_up", e.bolts_done().len() as u64 - removed);
+        if let Some(u) = e.survey_used() {
+            r.count("survey_bolts_refined", u.refined.len() as u64);
+            r.count("survey_bolts_obstructed", u.obstructed.len() as u64);
+            r.count("survey_bolts_unseen", u.unseen.len() as u64);
+            r.count("survey_heads_unmatched", u.unmatched_heads as u64);
+        }
+        r.records = e
+            .steps()
+            .iter()
+            .filter_map(|s| serde_json::to_value(s).ok())
+            .collect();
+    }
+    r.count("done", u64::from(finished == Some(PlanState::Done)));
+    r.count("failed", u64::from(finished == Some(PlanState::Failed)));
+    r.latency = vec![hop.summary(), think.summary()];
+    result
+}
