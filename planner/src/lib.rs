@@ -19,7 +19,6 @@ pub mod commands;
 pub mod error;
 pub mod executive;
 pub mod ground;
-pub mod hash;
 pub mod heuristic;
 pub mod pack;
 pub mod parse_domain;

@@ -25,10 +25,10 @@ use crate::ast::{
     Action, Atom, CostExpr, Domain, Effect, Formula, GroundAtom, ObjId, Problem, Term, TypeSpec,
 };
 use crate::error::{Error, Result};
-use crate::hash::{FxHashMap, FxHashSet};
 use crate::sexpr::Source;
 use crate::state::{FactId, State};
 use crate::task::{CondEffect, GroundAction, Task};
+use rustc_hash::{FxHashMap, FxHashSet};
 
 const UNBOUND: ObjId = ObjId::MAX;
 

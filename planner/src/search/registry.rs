@@ -2,13 +2,28 @@
 //! once in one contiguous arena.
 //!
 //! The table is open addressing over state ids (linear probing, power-of-two size, 50% max
-//! load) keyed by [`crate::hash::hash_words`] of the packed state, so a lookup hashes the words
-//! once and compares them only on a hash match. Nothing here depends on a random seed, so ids,
-//! and with them every search decision, are the same in every run.
+//! load) keyed by [`hash_words`] of the packed state, so a lookup hashes the words once and
+//! compares them only on a hash match. Ids are handed out in insertion order whatever the
+//! hash, and nothing here depends on a random seed, so ids, and with them every search
+//! decision, are the same in every run.
 
-use crate::hash::hash_words;
+use std::hash::Hasher;
+
+use rustc_hash::FxHasher;
 
 const EMPTY: u32 = u32::MAX;
+
+/// The hash of a packed state (its words in order): rustc-hash's `FxHasher`, one
+/// `write_u64` a word. Its `finish` rotates the product's well-mixed high bits down to the
+/// low bits the table indexes with, so no finaliser of our own is needed.
+#[inline]
+pub fn hash_words(words: &[u64]) -> u64 {
+    let mut h = FxHasher::default();
+    for &w in words {
+        h.write_u64(w);
+    }
+    h.finish()
+}
 
 /// Interns packed states.
 pub struct StateRegistry {
