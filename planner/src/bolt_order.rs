@@ -10,12 +10,10 @@
 
 use std::fmt::Write as _;
 
+use crate::domains;
 use crate::error::Result;
 use crate::search::{self, HeuristicKind, SearchConfig, SearchKind};
 use crate::{parse_domain, parse_problem};
-
-/// The pack domain, built in.
-const PACK_DOMAIN: &str = include_str!("../domains/pack.pddl");
 
 /// Bolts up to which the order is planned optimally.
 pub const OPTIMAL_UP_TO: usize = 14;
@@ -72,7 +70,7 @@ pub fn cover_bolt_order(positions: &[[f64; 2]], home: [f64; 2]) -> Result<Vec<us
     if positions.len() <= 1 {
         return Ok((0..positions.len()).collect());
     }
-    let domain = parse_domain(PACK_DOMAIN, "<built-in pack.pddl>")?;
+    let domain = parse_domain(domains::PACK, domains::PACK_LABEL)?;
     let problem = parse_problem(&domain, &cover_problem(positions, home), "<cover>")?;
     let task = crate::ground::ground(&domain, &problem)?;
     let cfg = if positions.len() <= OPTIMAL_UP_TO {

@@ -9,12 +9,9 @@
 
 use crate::belief::{self, Belief, BeliefConfig};
 use crate::search::{self, HeuristicKind, SearchConfig, SearchKind};
-use crate::{Task, ground, parse_domain, parse_problem};
+use crate::{Task, domains, ground, parse_domain, parse_problem};
 use clap::{Subcommand, ValueEnum};
 use std::time::Instant;
-
-const BOLT_DOMAIN: &str = include_str!("../domains/bolt.pddl");
-const BOLT_PROBLEM: &str = include_str!("../domains/bolt-obstacle.pddl");
 
 /// `--search`.
 #[derive(Clone, Copy, ValueEnum)]
@@ -218,13 +215,13 @@ pub fn run(cmd: Cmd) -> Result<(), crate::Error> {
             let beliefs = parse_beliefs(&opts.beliefs)?;
             let (dfile, dtext) = match &domain {
                 Some(d) => (d.clone(), read(d)?),
-                None => ("<built-in bolt.pddl>".to_string(), BOLT_DOMAIN.to_string()),
+                None => (domains::BOLT_LABEL.to_string(), domains::BOLT.to_string()),
             };
             let (pfile, ptext) = match &problem {
                 Some(p) => (p.clone(), read(p)?),
                 None => (
-                    "<built-in bolt-obstacle.pddl>".to_string(),
-                    BOLT_PROBLEM.to_string(),
+                    domains::BOLT_OBSTACLE_LABEL.to_string(),
+                    domains::BOLT_OBSTACLE.to_string(),
                 ),
             };
             let cfg = opts.config();

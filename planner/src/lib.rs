@@ -9,13 +9,14 @@
 //! [`task::Plan`]. [`belief`] sits between grounding and search when some facts are uncertain.
 //!
 //! The planner process follows perception's beliefs ([`belief_log`]); [`commands`] are the
-//! offline commands of the same binary.
+//! offline commands of the same binary. The shipped [`domains`] are built in.
 
 pub mod ast;
 pub mod belief;
 pub mod belief_log;
 pub mod bolt_order;
 pub mod commands;
+pub mod domains;
 pub mod error;
 pub mod executive;
 pub mod ground;

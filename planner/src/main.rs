@@ -20,9 +20,10 @@ struct Cli {
     /// Longest wait for the robot side to appear at start-up, ms.
     #[arg(long, default_value_t = 10_000)]
     startup_timeout_ms: u64,
-    /// The PDDL domain of the primitives the executive plans with.
-    #[arg(long, default_value = concat!(env!("CARGO_MANIFEST_DIR"), "/domains/bolt.pddl"))]
-    domain: std::path::PathBuf,
+    /// The PDDL domain of the primitives the executive plans with [default: the shipped
+    /// bolt.pddl, built in].
+    #[arg(long, value_name = "FILE")]
+    domain: Option<std::path::PathBuf>,
     /// How the executive decides: by the neural predicates, or the classic baseline.
     #[arg(long, value_enum, default_value_t = planner::executive::Method::Neurosymbolic)]
     method: planner::executive::Method,
@@ -41,7 +42,7 @@ fn main() -> ExitCode {
     }
     let startup = Duration::from_millis(cli.startup_timeout_ms);
     services::process::run("planner", &cli.common, |ctx| {
-        let domain = planner::parse_domain_file(&cli.domain.to_string_lossy())?;
+        let domain = planner::domains::bolt_domain_or_file(cli.domain.as_deref())?;
         planner::executive::run(ctx, domain, cli.method, cli.common.peer_timeout(), startup)
     })
 }

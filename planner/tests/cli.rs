@@ -145,3 +145,12 @@ fn beliefs_default_to_a_cost_aware_search() {
     assert!(out.contains("(mate bolt1 wrist_cam)"), "{out}");
     assert!(out.contains("success probability 0.6300"), "{out}");
 }
+
+#[test]
+fn the_default_domain_is_built_in_not_a_path_into_the_source_tree() {
+    // A copied or installed binary must not point at where it was built.
+    let (code, out, err) = planner(&["--help"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(!out.contains(env!("CARGO_MANIFEST_DIR")), "{out}");
+    assert!(out.contains("bolt.pddl, built in"), "{out}");
+}
