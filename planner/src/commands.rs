@@ -3,7 +3,8 @@
 //! * `planner solve DOMAIN PROBLEM [--search gbfs|astar|alg1] [--heuristic ff|add|blind]`
 //!   prints the plan in IPC format on stdout and timings and counters on stderr.
 //! * `planner bench [DOMAIN PROBLEM]` times parse + ground + search in a loop (default: the
-//!   built-in single-bolt domain) and prints p50/p99.
+//!   built-in single-bolt domain) and prints p50/p99/p99.9/max from an HDR histogram
+//!   ([`services::LatencyHistogram`], three significant digits).
 //! * `planner ground DOMAIN PROBLEM` prints the ground facts and actions.
 //! * `planner gen-pack N` prints a `domains/pack.pddl` problem with N bolts.
 
@@ -11,7 +12,8 @@ use crate::belief::{self, Belief, BeliefConfig};
 use crate::search::{self, HeuristicKind, SearchConfig, SearchKind};
 use crate::{Task, domains, ground, parse_domain, parse_problem};
 use clap::{Subcommand, ValueEnum};
-use std::time::Instant;
+use services::LatencyHistogram;
+use std::time::{Duration, Instant};
 
 /// `--search`.
 #[derive(Clone, Copy, ValueEnum)]
@@ -93,7 +95,7 @@ pub enum Cmd {
         #[arg(long, short = 'o')]
         plan_file: Option<String>,
     },
-    /// Time parse + ground + search; prints p50/p99 in microseconds.
+    /// Time parse + ground + search; prints p50/p99/p99.9/max in microseconds.
     Bench {
         /// Domain file (default: built-in bolt domain).
         domain: Option<String>,
@@ -167,6 +169,11 @@ fn load(
     Ok((task, (t1 - t0).as_micros(), t1.elapsed().as_micros()))
 }
 
+/// A duration in nanoseconds, saturating (a run of 584 years is not one to time).
+fn nanos(d: Duration) -> u64 {
+    u64::try_from(d.as_nanos()).unwrap_or(u64::MAX)
+}
+
 fn read(path: &str) -> Result<String, crate::Error> {
     std::fs::read_to_string(path).map_err(|source| crate::Error::Io {
         path: path.into(),
@@ -225,8 +232,12 @@ pub fn run(cmd: Cmd) -> Result<(), crate::Error> {
                 ),
             };
             let cfg = opts.config();
-            let mut total = Vec::with_capacity(iterations);
-            let mut phases: [Vec<u64>; 3] = Default::default();
+            let mut total = LatencyHistogram::new("parse+ground+search");
+            let mut phases = [
+                LatencyHistogram::new("parse"),
+                LatencyHistogram::new("ground"),
+                LatencyHistogram::new("search"),
+            ];
             let mut plan_len = 0;
             for i in 0..iterations + iterations / 10 + 1 {
                 let t0 = Instant::now();
@@ -245,28 +256,20 @@ pub fn run(cmd: Cmd) -> Result<(), crate::Error> {
                 plan_len = out.plan.steps.len();
                 // The first tenth warms caches and is not counted.
                 if i > iterations / 10 {
-                    total.push((t3 - t0).as_nanos() as u64);
-                    phases[0].push((t1 - t0).as_nanos() as u64);
-                    phases[1].push((t2 - t1).as_nanos() as u64);
-                    phases[2].push((t3 - t2).as_nanos() as u64);
+                    total.record_ns(nanos(t3 - t0));
+                    phases[0].record_ns(nanos(t1 - t0));
+                    phases[1].record_ns(nanos(t2 - t1));
+                    phases[2].record_ns(nanos(t3 - t2));
                 }
             }
-            let pct = |v: &mut Vec<u64>, q: f64| {
-                v.sort_unstable();
-                v[((v.len() - 1) as f64 * q).round() as usize] as f64 / 1000.0
-            };
+            let all = total.summary();
             println!(
-                "bench {pfile}: parse+ground+search, {} runs, plan length {plan_len}: p50 {:.1} us, p99 {:.1} us, max {:.1} us",
-                total.len(),
-                pct(&mut total, 0.5),
-                pct(&mut total, 0.99),
-                pct(&mut total, 1.0)
+                "bench {pfile}: parse+ground+search, {} runs, plan length {plan_len}: p50 {:.1} us, p99 {:.1} us, p99.9 {:.1} us, max {:.1} us",
+                all.count, all.p50_us, all.p99_us, all.p999_us, all.max_us
             );
+            let [parse_us, ground_us, search_us] = phases.map(|h| h.summary().p50_us);
             println!(
-                "  p50 by phase: parse {:.1} us, ground {:.1} us, search {:.1} us",
-                pct(&mut phases[0], 0.5),
-                pct(&mut phases[1], 0.5),
-                pct(&mut phases[2], 0.5)
+                "  p50 by phase: parse {parse_us:.1} us, ground {ground_us:.1} us, search {search_us:.1} us"
             );
             Ok(())
         }
