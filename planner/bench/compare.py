@@ -4,8 +4,8 @@
 Usage:
     python3 planner/bench/compare.py SUITE_DIR [--tasks N] [--timeout S] [--workdir DIR]
 
-SUITE_DIR holds <domain>/domain.pddl and <domain>/taskNN.pddl (e.g. ../shared/pddl/ipc).
-For each of the first N tasks of every domain it runs
+SUITE_DIR holds <domain>/domain.pddl and <domain>/taskNN.pddl (the folder PDDL_IPC_DIR names
+for the tests). For each of the first N tasks of every domain it runs
 
   * this planner:   target/release/planner solve D P            (gbfs + hFF, the default)
   * pyperplan 2.1:  pyperplan -s gbf -H hff D P                  (PYTHONHASHSEED=0)

@@ -1,10 +1,10 @@
 //! The IPC suite: every domain parses and grounds, and the searches find valid plans on the
-//! first tasks. Skips (with a message) if the suite is not found; set PDDL_IPC_DIR to point
-//! at it.
+//! first tasks. The suite is the folder PDDL_IPC_DIR names; without it the tests fail in CI
+//! (`CI` set) and are skipped with a note elsewhere.
 
 mod common;
 
-use common::{ipc_dir, ipc_domains, names, solve_files};
+use common::{check_fails_in_ci_and_skips_elsewhere, ipc_domains, ipc_suite, names, solve_files};
 use planner::search::{HeuristicKind, SearchConfig, SearchKind};
 
 const FIRST_TASKS: usize = 4;
@@ -18,8 +18,7 @@ fn tasks(domain_dir: &std::path::Path, n: usize) -> Vec<std::path::PathBuf> {
 
 #[test]
 fn gbfs_ff_solves_the_first_tasks_of_every_domain() {
-    let Some(dir) = ipc_dir() else {
-        println!("skipped: IPC suite not found (set PDDL_IPC_DIR)");
+    let Some(dir) = ipc_suite() else {
         return;
     };
     let domains = ipc_domains(&dir);
@@ -45,8 +44,7 @@ fn gbfs_ff_solves_the_first_tasks_of_every_domain() {
 
 #[test]
 fn other_searches_solve_task01_and_blind_astar_is_no_worse() {
-    let Some(dir) = ipc_dir() else {
-        println!("skipped: IPC suite not found (set PDDL_IPC_DIR)");
+    let Some(dir) = ipc_suite() else {
         return;
     };
     for d in ipc_domains(&dir) {
@@ -80,8 +78,7 @@ fn other_searches_solve_task01_and_blind_astar_is_no_worse() {
 
 #[test]
 fn plans_are_identical_across_runs() {
-    let Some(dir) = ipc_dir() else {
-        println!("skipped: IPC suite not found (set PDDL_IPC_DIR)");
+    let Some(dir) = ipc_suite() else {
         return;
     };
     for name in ["logistics", "elevators", "sokoban"] {
@@ -95,4 +92,13 @@ fn plans_are_identical_across_runs() {
         let (t2, p2) = solve_files(&d.join("domain.pddl"), &t, &cfg);
         assert_eq!(names(&t1, &p1), names(&t2, &p2), "{name}");
     }
+}
+
+#[test]
+fn without_the_suite_ci_fails_and_a_developer_skips() {
+    check_fails_in_ci_and_skips_elsewhere(
+        "plans_are_identical_across_runs",
+        &[("PDDL_IPC_DIR", Some("/nonexistent/pddl-ipc"))],
+        "IPC suite",
+    );
 }
