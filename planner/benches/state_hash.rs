@@ -8,16 +8,16 @@
 //!
 //! - `fx1+murmur`: the planner's former copy of FxHash 1 (rotate, xor, multiply per word)
 //!   with the MurmurHash3 finaliser, so the low bits depend on every word;
-//! - `rustc-hash words`: `rustc_hash::FxHasher`, `write_u64` per word, then `finish`
-//!   (what the registry uses);
-//! - `rustc-hash slice`: the same hasher fed the slice through `Hash` (its byte-string path).
+//! - `rustc-hash words`: `rustc_hash::FxHasher`, `write_u64` per word, then `finish`;
+//! - `rustc-hash slice`: the same hasher fed the slice through `Hash` (its byte-string
+//!   path): what the registry uses ([`planner::search::registry::hash_words`]).
 //!
 //! Afterwards it prints, per hash, the mean number of slots a lookup probes when every state
 //! is in a linear-probing table of the registry's shape (power of two, at most half full):
 //! 1.0 is a table without collisions, and a hash whose low bits cluster shows here first.
 //! With `--test` (what `cargo test --benches` passes) every part runs briefly.
 
-use std::hash::{Hash, Hasher};
+use std::hash::Hasher;
 use std::hint::black_box;
 
 use criterion::{Criterion, Throughput};
@@ -51,11 +51,10 @@ fn rustc_hash_words(words: &[u64]) -> u64 {
     h.finish()
 }
 
-/// rustc-hash's FxHasher fed the slice through `Hash` (length, then the bytes at once).
+/// rustc-hash's FxHasher fed the slice through `Hash` (length, then the bytes at once): the
+/// registry's own.
 fn rustc_hash_slice(words: &[u64]) -> u64 {
-    let mut h = FxHasher::default();
-    words.hash(&mut h);
-    h.finish()
+    planner::search::registry::hash_words(words)
 }
 
 /// A hash of a packed state.

@@ -7,21 +7,28 @@
 //! hash, and nothing here depends on a random seed, so ids, and with them every search
 //! decision, are the same in every run.
 
-use std::hash::Hasher;
+use std::hash::{Hash, Hasher};
 
 use rustc_hash::FxHasher;
 
 const EMPTY: u32 = u32::MAX;
 
-/// The hash of a packed state (its words in order): rustc-hash's `FxHasher`, one
-/// `write_u64` a word. Its `finish` rotates the product's well-mixed high bits down to the
-/// low bits the table indexes with, so no finaliser of our own is needed.
+/// The hash of a packed state: rustc-hash's `FxHasher` fed the words as one slice (their
+/// length, then their bytes at once, through its string hash).
+///
+/// Measured with `cargo bench -p planner --bench state_hash` (AMD EPYC, 2 vCPU shared with
+/// other builds, load 7 to 11) on the first 200 000 states of breadth-first searches of six
+/// tasks (1 to 6 words), three runs: this took a median 0.82 of the time of the former copy
+/// of FxHash 1 with a Murmur finaliser (0.63 to 1.26, faster in 15 of 18), and it spreads as
+/// well as that copy (1.31 slots probed per lookup, what a random hash gives at the table's
+/// load). `write_u64` a word, the crate's other way, was as fast but clustered on
+/// depot/task05 (2.30 slots a lookup). In a whole blind A* (2.2 million states generated on
+/// a 20-bolt pack, 0.86 million on logistics/task04) both hashes take the same time within
+/// the machine's noise (1.73 against 1.69 s, 0.51 against 0.52 s, medians of five).
 #[inline]
 pub fn hash_words(words: &[u64]) -> u64 {
     let mut h = FxHasher::default();
-    for &w in words {
-        h.write_u64(w);
-    }
+    words.hash(&mut h);
     h.finish()
 }
 
