@@ -1,12 +1,13 @@
-//! The `disasm` launcher: starts the process set from a launch file, supervises it, stops it
-//! cleanly, and reports what each process did and how long every hop took.
+//! The `disasm` binary's library: the launcher and the experiments run with it.
+//!
+//! - [`launch`]: launch files (the shipped ones built in), finding the process binaries,
+//!   starting, supervising and stopping the set, recording an episode, and what a run did
+//!   (`disasm run`, `disasm check`).
+//! - [`experiments`]: built on the launcher: the paper's Figure 6 trials with their journal,
+//!   report and charts (`disasm trials`, `disasm figure6`), replaying a recording
+//!   (`disasm replay`), and the IPC benchmark (`disasm bench ipc`).
+//!
+//! `launch` uses nothing of `experiments`.
 
-pub mod bench_ipc;
-pub mod figure6;
-pub mod launch_file;
-pub mod plot;
-pub mod replay;
-pub mod summary;
-pub mod supervisor;
-pub mod trials;
-pub mod trials_journal;
+pub mod experiments;
+pub mod launch;

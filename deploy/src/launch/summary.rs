@@ -1,12 +1,15 @@
-//! What a run did, for people (a table) and for tools (JSON).
+//! What a run did, for people (a table) and for tools (JSON): the episode as the planner and
+//! the robot side report it, each process's end, and the latency of every hop. The
+//! percentiles are the processes' own (HDR histograms, `services::LatencyHistogram`); this
+//! module only orders and prints them.
 
 use std::fmt::Write as _;
 
 use serde::Serialize;
+use services::machine::Machine;
 use services::{LatencySummary, ProcessReport};
 
-use crate::supervisor::{RunOutcome, RunResult};
-use services::machine::Machine;
+use crate::launch::supervisor::{RunOutcome, RunResult};
 
 /// The hops of the set in the order data flows, then the round trips. Histograms a process
 /// reports under other names follow these.

@@ -1,6 +1,6 @@
 //! `disasm figure6`: the paper's Figure 6 (a) to (d) from one command. Both methods, without
-//! and with obstacles (sigma the obstacle's placement), the same seeds at every point; one table, four charts and all the
-//! trials in one CSV.
+//! and with obstacles (sigma the obstacle's placement), the same seeds at every point; one
+//! table, four charts and all the trials in one CSV.
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -9,8 +9,11 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use services::ShutdownFlag;
 
-use crate::launch_file::LaunchFile;
-use crate::trials::{self, PointSummary, Sweep, TrialsConfig, TrialsOutcome};
+use crate::experiments::trial_row::{Sweep, TrialsConfig};
+use crate::experiments::trials::{self, TrialsOutcome};
+use crate::experiments::trials_journal;
+use crate::experiments::trials_report::{PointSummary, draw_charts};
+use crate::launch::launch_file::LaunchFile;
 
 /// What to run: every configuration gets these points, trials, seeds and jobs.
 #[derive(Debug, Clone)]
@@ -83,7 +86,7 @@ pub fn run(base: &LaunchFile, cfg: &FigureConfig, stop: &ShutdownFlag) -> Result
         .iter()
         .flat_map(|(_, _, o)| o.rows.iter().cloned())
         .collect();
-    crate::trials_journal::write_csv(&cfg.out.join("trials.csv"), &rows)?;
+    trials_journal::write_csv(&cfg.out.join("trials.csv"), &rows)?;
     let summary: Vec<_> = results
         .iter()
         .map(|(obstacles, method, o)| {
@@ -106,7 +109,7 @@ pub fn run(base: &LaunchFile, cfg: &FigureConfig, stop: &ShutdownFlag) -> Result
             .collect();
         let with = if obstacles { "with" } else { "without" };
         let _ = write!(text, "Figure 6 {panels}, {with} obstacles. ");
-        text.push_str(&trials::draw_charts(
+        text.push_str(&draw_charts(
             &cfg.out,
             prefix,
             [

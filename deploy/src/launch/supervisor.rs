@@ -15,7 +15,8 @@ use std::time::{Duration, Instant};
 use services::peers::{InstanceResources, instance_resources};
 use services::{Instance, Participant, ProcessReport, ShutdownFlag};
 
-use crate::launch_file::{LaunchFile, resolve_binary};
+use crate::launch::binaries::{FindBinaryError, resolve_binary};
+use crate::launch::launch_file::{LaunchFile, ProcessSpec};
 
 /// How the run ended.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -67,14 +68,14 @@ pub struct RunResult {
 #[derive(Debug, thiserror::Error)]
 pub enum StartError {
     /// A binary of the launch file was not found.
-    #[error("{file}: process '{process}': {reason}")]
+    #[error("{file}: process '{process}': {cause}")]
     Binary {
         /// Launch file.
         file: String,
         /// Process name.
         process: String,
-        /// Why.
-        reason: String,
+        /// Where it was looked for.
+        cause: FindBinaryError,
     },
     /// The OS refused to start it.
     #[error("cannot start '{process}' ({path}): {cause}")]
@@ -186,10 +187,10 @@ pub fn run_set(
     // Resolve every binary first: a typo fails before anything starts.
     let mut paths = Vec::new();
     for spec in &launch.processes {
-        let path = resolve_binary(&spec.binary).map_err(|reason| StartError::Binary {
+        let path = resolve_binary(&spec.binary).map_err(|cause| StartError::Binary {
             file: launch.source.clone(),
             process: spec.name.clone(),
-            reason,
+            cause,
         })?;
         paths.push(path);
     }
@@ -355,7 +356,7 @@ pub enum ChildOutput {
 }
 
 fn spawn(
-    spec: &crate::launch_file::ProcessSpec,
+    spec: &ProcessSpec,
     path: &PathBuf,
     instance: &Instance,
     report_dir: &Path,

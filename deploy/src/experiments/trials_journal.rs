@@ -15,8 +15,9 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 use serde::{Deserialize, Serialize};
 
-use crate::launch_file::{LaunchFile, resolve_binary};
-use crate::trials::{FailureReason, TrialRow, TrialsConfig};
+use crate::experiments::trial_row::{FailureReason, TrialRow, TrialsConfig};
+use crate::launch::binaries::resolve_binary;
+use crate::launch::launch_file::LaunchFile;
 
 /// What the results of a run's trials depend on; two runs with the same identity give the
 /// same rows for the same (sigma, seed).
@@ -26,7 +27,7 @@ pub struct RunIdentity {
     pub method: String,
     /// The `obstacles` column.
     pub obstacles: bool,
-    /// What sigma is ([`crate::trials::Sweep::describe`]).
+    /// What sigma is ([`crate::experiments::trial_row::Sweep::describe`]).
     pub sweep: String,
     /// The simulator's scenario.
     pub scenario: String,

@@ -1,63 +1,78 @@
-//! `disasm run --record FILE` and `disasm replay FILE`: a lock-step episode recorded message
-//! by message, and played back through the real controller, perception and planner.
+//! `disasm replay FILE`: a lock-step episode recorded by `disasm run --record FILE`
+//! ([`crate::launch::record`]) played back through the real controller, perception and
+//! planner.
 //!
-//! Recording adds `--record FILE --record-set JSON` to the simulator's arguments: the
-//! simulator writes every message it sends and receives (see `services::recording`), and the
-//! JSON, the rest of the set as launched, goes into the file's header. A replay starts that
-//! set again, with the simulator playing the recording back (`sim --replay FILE`) instead of
-//! simulating, and reads the simulator's report: for each topic the set sends, how many
-//! messages were recorded and replayed, how many are the same, and where they first part.
+//! A replay starts the recorded set again, with the simulator playing the recording back
+//! (`sim --replay FILE`) instead of simulating, and reads the simulator's report: for each
+//! topic the set sends, how many messages were recorded and replayed, how many are the same,
+//! and where they first part.
 
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
+use std::process::ExitCode;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 use serde::Serialize;
 use services::ProcessReport;
+use services::machine::Machine;
 use services::realtime::RtArgs;
-use services::recording::{RecordedProcess, Recording, TopicReplay};
+use services::recording::{Recording, TopicReplay};
 
-use crate::launch_file::{LaunchFile, ProcessSpec, RunSettings, add_args};
+use crate::launch::launch_file::{LaunchFile, ProcessSpec, RunSettings};
+use crate::launch::record::SIMULATOR;
+use crate::launch::run_command::run_once;
+use crate::launch::summary;
+use crate::launch::supervisor::RunOutcome;
 
-/// The robot side that records and replays: the lock-step simulator.
-const SIMULATOR: &str = "sim";
+/// The options of `disasm replay`.
+#[derive(Debug, clap::Args)]
+pub struct ReplayArgs {
+    /// The recording.
+    file: PathBuf,
+    /// Instance name; defaults to a fresh one.
+    #[arg(long)]
+    instance: Option<String>,
+    /// Keep the processes' own reports in this directory.
+    #[arg(long)]
+    reports: Option<PathBuf>,
+    /// Print the verdict as one JSON object.
+    #[arg(long)]
+    json: bool,
+}
 
-/// Makes `launch` record its episode into `file`: the simulator gets the file and the rest
-/// of the set. Refused for a set without the lock-step simulator, which is the one robot
-/// side that records.
-pub fn record_into(launch: &mut LaunchFile, file: &Path) -> Result<()> {
-    let Some(sim) = launch.processes.iter().find(|p| p.name == SIMULATOR) else {
-        bail!(
-            "--record: {} has no '{SIMULATOR}' process; only the lock-step simulator records",
-            launch.source
-        );
+/// `disasm replay`: plays the recording back through the set it recorded and prints the
+/// verdict; exit status 0 when every command and decision was reproduced.
+pub fn command(args: &ReplayArgs) -> Result<ExitCode> {
+    let rec = Recording::open(&args.file)?;
+    let launch = replay_set(&rec, &LaunchFile::default_set()?)?;
+    let (result, _) = run_once(&launch, args.instance.as_deref(), args.reports.as_ref())?;
+    let verdict = match verdict(&rec, &result.reports) {
+        Ok(v) => v,
+        Err(e) => {
+            println!("{}", summary::render(&result, &Machine::detect()));
+            return Err(e);
+        }
     };
-    if sim.args.iter().any(|a| a == "--realtime") {
-        bail!(
-            "--record: {}'s simulator runs --realtime; only a lock-step episode can be recorded and replayed",
-            launch.source
-        );
+    let episode = summary::episode(&result.reports, &result.robot_side);
+    if args.json {
+        let out = serde_json::json!({
+            "outcome": summary::outcome_text(&result.outcome),
+            "replay": verdict,
+            "steps": episode.map(|e| e.steps).unwrap_or_default(),
+        });
+        println!("{}", serde_json::to_string_pretty(&out)?);
+    } else {
+        if let Some(e) = episode {
+            println!("{}", summary::episode_table(&e));
+        }
+        println!("{}", render(&verdict));
     }
-    let set: Vec<RecordedProcess> = launch
-        .processes
-        .iter()
-        .filter(|p| p.name != SIMULATOR)
-        .map(|p| RecordedProcess {
-            name: p.name.clone(),
-            binary: p.binary.clone(),
-            args: p.args.clone(),
-        })
-        .collect();
-    let file = std::path::absolute(file).unwrap_or_else(|_| file.to_owned());
-    add_args(
-        launch,
-        SIMULATOR,
-        &[
-            "--record".to_owned(),
-            file.display().to_string(),
-            "--record-set".to_owned(),
-            serde_json::to_string(&set)?,
-        ],
+    Ok(
+        if verdict.reproduced && result.outcome == RunOutcome::Completed {
+            ExitCode::SUCCESS
+        } else {
+            ExitCode::FAILURE
+        },
     )
 }
 
@@ -195,39 +210,4 @@ pub fn render(v: &ReplayVerdict) -> String {
         }
     );
     out
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn recording_is_refused_for_a_set_without_the_lock_step_simulator() {
-        let mut rt = LaunchFile::parse(
-            "rt.toml",
-            "[run]\nends_with = \"sim\"\n[[process]]\nname = \"sim\"\nargs = [\"--realtime\"]\n",
-        )
-        .unwrap();
-        let e = record_into(&mut rt, Path::new("x.rec")).unwrap_err();
-        assert!(e.to_string().contains("--realtime"), "{e}");
-        let mut driver = LaunchFile::parse(
-            "d.toml",
-            "[run]\nends_with = \"robot_driver\"\n[[process]]\nname = \"robot_driver\"\n",
-        )
-        .unwrap();
-        let e = record_into(&mut driver, Path::new("x.rec")).unwrap_err();
-        assert!(e.to_string().contains("no 'sim' process"), "{e}");
-    }
-
-    #[test]
-    fn the_simulator_gets_the_file_and_the_rest_of_the_set() {
-        let mut l = LaunchFile::default_set().unwrap();
-        record_into(&mut l, Path::new("/tmp/a.rec")).unwrap();
-        let sim = l.processes.iter().find(|p| p.name == "sim").unwrap();
-        let at = sim.args.iter().position(|a| a == "--record").unwrap();
-        assert_eq!(sim.args[at + 1], "/tmp/a.rec");
-        let set: Vec<RecordedProcess> = serde_json::from_str(&sim.args[at + 3]).unwrap();
-        let names: Vec<&str> = set.iter().map(|p| p.name.as_str()).collect();
-        assert_eq!(names, ["rt_controller", "perception", "planner"]);
-    }
 }

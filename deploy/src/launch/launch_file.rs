@@ -1,20 +1,18 @@
 //! Launch files (`deploy/launch/*.toml`): which processes make up the set, their arguments,
-//! CPU affinity, real-time priority, and which process's exit ends the run.
+//! CPU affinity, real-time priority, and which process's exit ends the run; read from a
+//! file or from the shipped ones built into `disasm` ([`crate::launch::shipped`]).
 //!
 //! Every error names the file and the line and column of the offending text.
 
 use std::collections::HashSet;
 use std::ops::Range;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use serde::Deserialize;
 use services::realtime::{CpuList, RtArgs};
 use toml::Spanned;
 
-/// The launch file `disasm run` uses when none is given, built into the binary.
-pub const DEFAULT_NAME: &str = "deploy/launch/sim.toml";
-/// Its text.
-pub const DEFAULT_TEXT: &str = include_str!("../launch/sim.toml");
+use crate::launch::shipped;
 
 /// A checked launch file.
 #[derive(Debug, Clone)]
@@ -102,6 +100,14 @@ pub enum LaunchFileError {
         /// What is wrong.
         message: String,
     },
+    /// No shipped launch file has the name asked for.
+    #[error("no shipped launch file is named '{name}' (the shipped ones: {shipped})")]
+    NotShipped {
+        /// The name asked for.
+        name: String,
+        /// The names there are, comma-separated.
+        shipped: String,
+    },
 }
 
 #[derive(Deserialize)]
@@ -155,9 +161,19 @@ impl LaunchFile {
         Self::parse(&path.display().to_string(), &text)
     }
 
-    /// The built-in default set.
+    /// The built-in default set ([`shipped::DEFAULT`]).
     pub fn default_set() -> Result<Self, LaunchFileError> {
-        Self::parse(DEFAULT_NAME, DEFAULT_TEXT)
+        Self::shipped(shipped::DEFAULT)
+    }
+
+    /// The shipped launch file `name` (`sim`, `sim-realtime`, ...), from the text built into
+    /// the binary; errors name it by its place in the source tree.
+    pub fn shipped(name: &str) -> Result<Self, LaunchFileError> {
+        let file = shipped::find(name).ok_or_else(|| LaunchFileError::NotShipped {
+            name: name.to_owned(),
+            shipped: shipped::names().join(", "),
+        })?;
+        Self::parse(&file.source(), file.text)
     }
 
     /// Parses and checks `text`, naming it `source` in errors.
@@ -267,36 +283,6 @@ impl LaunchFile {
     }
 }
 
-/// Finds a process binary: an explicit path as given, else next to the running `disasm`,
-/// else on `PATH`.
-pub fn resolve_binary(binary: &str) -> Result<PathBuf, String> {
-    if binary.contains('/') {
-        let p = PathBuf::from(binary);
-        return if p.is_file() {
-            Ok(p)
-        } else {
-            Err(format!("binary '{binary}' does not exist"))
-        };
-    }
-    let beside = std::env::current_exe()
-        .ok()
-        .and_then(|exe| exe.parent().map(|d| d.join(binary)));
-    if let Some(p) = beside.filter(|p| p.is_file()) {
-        return Ok(p);
-    }
-    if let Some(path) = std::env::var_os("PATH") {
-        for dir in std::env::split_paths(&path) {
-            let p = dir.join(binary);
-            if p.is_file() {
-                return Ok(p);
-            }
-        }
-    }
-    Err(format!(
-        "binary '{binary}' is neither next to disasm nor on PATH (build the workspace: cargo build --release)"
-    ))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -315,9 +301,8 @@ mod tests {
 
     #[test]
     fn the_realtime_variants_differ_only_in_the_robot_side() {
-        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("launch");
-        let sim = LaunchFile::load(&dir.join("sim-realtime.toml")).unwrap();
-        let driver = LaunchFile::load(&dir.join("driver-realtime.toml")).unwrap();
+        let sim = LaunchFile::shipped("sim-realtime").unwrap();
+        let driver = LaunchFile::shipped("driver-realtime").unwrap();
         let rest = |f: &LaunchFile| -> Vec<(String, String, Vec<String>)> {
             f.processes
                 .iter()
@@ -333,20 +318,27 @@ mod tests {
 
     #[test]
     fn every_shipped_launch_file_parses() {
-        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("launch");
-        let mut n = 0;
-        for entry in std::fs::read_dir(&dir).unwrap() {
-            let path = entry.unwrap().path();
-            if path.extension().is_some_and(|e| e == "toml") {
-                LaunchFile::load(&path).unwrap_or_else(|e| panic!("{e}"));
-                n += 1;
-            }
+        for s in shipped::SHIPPED {
+            LaunchFile::shipped(s.name).unwrap_or_else(|e| panic!("{e}"));
         }
-        assert!(
-            n >= 2,
-            "expected the shipped launch files in {}",
-            dir.display()
+        let e = LaunchFile::shipped("nope").unwrap_err().to_string();
+        assert!(e.contains("'nope'") && e.contains("sim-realtime"), "{e}");
+    }
+
+    #[test]
+    fn a_shipped_file_is_named_by_its_place_in_the_source_tree() {
+        assert_eq!(
+            LaunchFile::default_set().unwrap().source,
+            "deploy/launch/sim.toml"
         );
+    }
+
+    #[test]
+    fn a_file_that_cannot_be_read_is_named() {
+        let e = LaunchFile::load(Path::new("/no/such/set.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("/no/such/set.toml: cannot read"), "{e}");
     }
 
     #[test]

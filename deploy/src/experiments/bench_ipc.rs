@@ -6,7 +6,8 @@
 //! sleeps on an iceoryx2 event between messages, as the set does; `spin` mode busy-polls the
 //! subscriber, the floor of what the transport can do.
 
-use std::process::{Command, Stdio};
+use std::path::PathBuf;
+use std::process::{Command, ExitCode, Stdio};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, anyhow, bail};
@@ -17,7 +18,100 @@ use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 use services::LatencyHistogram;
 use services::clock::monotonic_ns;
+use services::machine::Machine;
 use shared_types::{JointCommand, NUM_JOINTS, RobotState};
+
+use crate::launch::launch_option::LaunchArgs;
+use crate::launch::run_command::run_once;
+use crate::launch::summary;
+use crate::launch::supervisor::RunOutcome;
+
+/// The benchmarks of `disasm bench`.
+#[derive(Debug, clap::Subcommand)]
+pub enum BenchCmd {
+    /// Bare iceoryx2 ping-pong (event and spin wake-up) against the set's tick round trip,
+    /// measured in the same run.
+    Ipc {
+        /// Round trips per ping-pong mode.
+        #[arg(long, default_value_t = 20_000)]
+        samples: u64,
+        /// The set to compare with.
+        #[command(flatten)]
+        launch: LaunchArgs,
+        /// Also write the figures as JSON here.
+        #[arg(long)]
+        json: Option<PathBuf>,
+    },
+    /// The echo side of the ping-pong (started by `bench ipc`).
+    #[command(hide = true)]
+    IpcEcho {
+        /// The services' root name the benchmark chose.
+        #[arg(long)]
+        root: String,
+        /// How to wait for the ping.
+        #[arg(long, value_enum)]
+        wakeup: Wakeup,
+    },
+}
+
+/// `disasm bench`: runs the benchmark asked for.
+pub fn command(bench: &BenchCmd) -> Result<ExitCode> {
+    match bench {
+        BenchCmd::Ipc {
+            samples,
+            launch,
+            json,
+        } => compare_with_the_set(*samples, launch, json.as_ref()),
+        BenchCmd::IpcEcho { root, wakeup } => echo(root, *wakeup).map(|()| ExitCode::SUCCESS),
+    }
+}
+
+/// `disasm bench ipc`: both ping-pongs, then one run of the set; prints the latency table
+/// and the ratio of the set's tick round trip to the bare event ping-pong.
+fn compare_with_the_set(
+    samples: u64,
+    launch: &LaunchArgs,
+    json: Option<&PathBuf>,
+) -> Result<ExitCode> {
+    let machine = Machine::detect();
+    println!("machine: {machine}");
+    let event = ping_pong(samples, Wakeup::Event)?.summary();
+    let spin = ping_pong(samples, Wakeup::Spin)?.summary();
+    let (result, _) = run_once(&launch.load()?, None, None)?;
+    if result.outcome != RunOutcome::Completed {
+        bail!(
+            "the set did not complete: {}",
+            summary::outcome_text(&result.outcome)
+        );
+    }
+    let hops = summary::hops(&result.reports);
+    let tick = hops
+        .iter()
+        .find(|h| h.name == "tick round trip")
+        .cloned()
+        .context("the simulator reported no tick round trip")?;
+    let mut table = vec![event.clone(), spin.clone()];
+    table.extend(hops.iter().cloned());
+    println!("{}", summary::latency_table(&table));
+    let ratio = tick.p50_us / event.p50_us;
+    println!(
+        "tick round trip p50 / bare event ping-pong p50 = {:.1} us / {:.1} us = {ratio:.2}x (goal: at most 3x)",
+        tick.p50_us, event.p50_us
+    );
+    if let Some(path) = json {
+        let out = serde_json::json!({
+            "machine": machine,
+            "bare_event": event,
+            "bare_spin": spin,
+            "hops": hops,
+            "ratio_tick_p50_over_bare_event_p50": ratio,
+        });
+        std::fs::write(path, serde_json::to_string_pretty(&out)?)
+            .with_context(|| format!("writing {}", path.display()))?;
+        println!("written to {}", path.display());
+    }
+    Ok(ExitCode::SUCCESS)
+}
 
 /// How a side waits for the other's message.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]

@@ -1,0 +1,14 @@
+//! The experiments built on the launcher: the paper's Figure 6 (`disasm trials`, `disasm
+//! figure6`: many episodes per point, kept on disk as they finish, summed up in a report and
+//! charts), replaying a recorded episode (`disasm replay`), and the IPC benchmark
+//! (`disasm bench ipc`).
+
+pub mod bench_ipc;
+pub mod figure6;
+pub mod plot;
+pub mod replay;
+pub mod trial_row;
+pub mod trials;
+pub mod trials_command;
+pub mod trials_journal;
+pub mod trials_report;

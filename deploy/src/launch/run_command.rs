@@ -1,0 +1,169 @@
+//! `disasm run` and `disasm check`: one run of the set with the options users pass on to
+//! its processes, and the check of launch files without running them; and [`run_once`],
+//! which every command that runs the set once (run, replay, bench) shares.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::{Context, Result};
+use services::machine::Machine;
+use services::{Instance, ShutdownFlag};
+
+use crate::launch::launch_file::{LaunchFile, add_args};
+use crate::launch::launch_option::LaunchArgs;
+use crate::launch::record::record_into;
+use crate::launch::summary::{self, RunProfile};
+use crate::launch::supervisor::{ChildOutput, RunOutcome, RunResult, run_set};
+
+/// The options of `disasm run`.
+#[derive(Debug, clap::Args)]
+pub struct RunArgs {
+    #[command(flatten)]
+    launch: LaunchArgs,
+    /// Instance name; defaults to a fresh one per run, so runs never cross-talk.
+    #[arg(long)]
+    instance: Option<String>,
+    /// Also write the run's profile (per-hop latency, each process's report) as JSON here.
+    #[arg(long)]
+    profile: Option<PathBuf>,
+    /// Keep the processes' own reports in this directory.
+    #[arg(long)]
+    reports: Option<PathBuf>,
+    /// Scenario for the simulator: accurate, inaccurate, obstacle, pack, or a TOML file.
+    #[arg(long)]
+    scenario: Option<String>,
+    /// Seed of the episode (printed by the simulator; same seed, same run).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// How the planner decides: neurosymbolic (the paper's) or classic (its baseline).
+    #[arg(long)]
+    method: Option<String>,
+    /// Standard deviation of the coarse pose's error, mm (the simulator's; a trial of
+    /// `disasm trials` is `run --scenario S --seed N --sigma-mm X --method M`).
+    #[arg(long)]
+    sigma_mm: Option<f64>,
+    /// Standard deviation of the obstacles' placement around their bolt, mm (the
+    /// simulator's; a trial of `disasm trials --obstacles` sets it).
+    #[arg(long)]
+    obstacle_sigma_mm: Option<f64>,
+    /// Print the episode (executed primitives, verdict, timing) as one JSON object instead
+    /// of the tables.
+    #[arg(long)]
+    json: bool,
+    /// Record every message of the episode into this file, for `disasm replay` (the
+    /// lock-step simulator's sets only; about 3.5 MB per second of robot time, most of it
+    /// depth frames).
+    #[arg(long)]
+    record: Option<PathBuf>,
+}
+
+/// Runs the set of `launch` once as instance `instance` (a fresh one by default), its
+/// processes' reports in `reports` (kept) or a temporary directory (removed); returns the
+/// result and the instance.
+pub fn run_once(
+    launch: &LaunchFile,
+    instance: Option<&str>,
+    reports: Option<&PathBuf>,
+) -> Result<(RunResult, Instance)> {
+    let name = instance.map_or_else(|| format!("run-{}", std::process::id()), str::to_owned);
+    let instance = Instance::new(&name)?;
+    let dir = reports
+        .cloned()
+        .unwrap_or_else(|| std::env::temp_dir().join(format!("disasm-{name}")));
+    let stop = ShutdownFlag::install().context("installing signal handlers")?;
+    tracing::info!("instance {instance}, launch file {}", launch.source);
+    let result = run_set(launch, &instance, &dir, &stop, ChildOutput::Terminal)?;
+    if reports.is_none() {
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+    Ok((result, instance))
+}
+
+/// `disasm run`: starts the set, supervises it until it ends, prints what each process did
+/// and the latency of every hop. Exit status 0 when it completed and left nothing in shared
+/// memory, 3 when it completed with leftovers, 130 when stopped, 1 when a process failed.
+pub fn run(args: &RunArgs) -> Result<ExitCode> {
+    let mut launch = args.launch.load()?;
+    let mut sim_args = Vec::new();
+    if let Some(scenario) = &args.scenario {
+        sim_args.extend(["--scenario".to_owned(), scenario.clone()]);
+    }
+    if let Some(seed) = args.seed {
+        sim_args.extend(["--seed".to_owned(), seed.to_string()]);
+    }
+    if let Some(sigma) = args.sigma_mm {
+        sim_args.extend(["--sigma-mm".to_owned(), sigma.to_string()]);
+    }
+    if let Some(sigma) = args.obstacle_sigma_mm {
+        sim_args.extend(["--obstacle-sigma-mm".to_owned(), sigma.to_string()]);
+    }
+    if !sim_args.is_empty() {
+        add_args(&mut launch, "sim", &sim_args)?;
+    }
+    if let Some(method) = &args.method {
+        add_args(
+            &mut launch,
+            "planner",
+            &["--method".to_owned(), method.clone()],
+        )?;
+    }
+    if let Some(file) = &args.record {
+        record_into(&mut launch, file)?;
+    }
+    let (result, instance) = run_once(&launch, args.instance.as_deref(), args.reports.as_ref())?;
+    let machine = Machine::detect();
+    if args.json {
+        let episode = summary::episode(&result.reports, &result.robot_side);
+        let out = serde_json::json!({
+            "outcome": summary::outcome_text(&result.outcome),
+            "wall_s": result.wall.as_secs_f64(),
+            "scenario": args.scenario,
+            "seed": args.seed,
+            "steps": episode.as_ref().map(|e| e.steps.clone()).unwrap_or_default(),
+            "verdict": episode,
+        });
+        println!("{}", serde_json::to_string_pretty(&out)?);
+    } else {
+        println!("{}", summary::render(&result, &machine));
+    }
+    if let Some(path) = &args.profile {
+        let profile = RunProfile {
+            instance: instance.as_str(),
+            launch: &launch.source,
+            outcome: summary::outcome_text(&result.outcome),
+            wall_s: result.wall.as_secs_f64(),
+            machine: &machine,
+            latency: summary::hops(&result.reports),
+            processes: &result.reports,
+        };
+        std::fs::write(path, serde_json::to_string_pretty(&profile)?)
+            .with_context(|| format!("writing {}", path.display()))?;
+        println!("profile written to {}", path.display());
+    }
+    Ok(match result.outcome {
+        RunOutcome::Completed if result.leftovers.is_empty() => ExitCode::SUCCESS,
+        RunOutcome::Completed => ExitCode::from(3),
+        RunOutcome::Stopped => ExitCode::from(130),
+        RunOutcome::Failed { .. } => ExitCode::FAILURE,
+    })
+}
+
+/// `disasm check`: reads every launch file of `files`, prints each one's verdict, and fails
+/// if any is unusable.
+pub fn check(files: &[PathBuf]) -> ExitCode {
+    let mut ok = true;
+    for f in files {
+        match LaunchFile::load(f) {
+            Ok(l) => println!("{}: ok ({} processes)", f.display(), l.processes.len()),
+            Err(e) => {
+                eprintln!("{e}");
+                ok = false;
+            }
+        }
+    }
+    if ok {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::FAILURE
+    }
+}
