@@ -10,5 +10,6 @@ pub mod replay;
 pub mod trial_row;
 pub mod trials;
 pub mod trials_command;
+pub mod trials_csv;
 pub mod trials_journal;
 pub mod trials_report;

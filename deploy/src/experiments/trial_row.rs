@@ -7,7 +7,7 @@
 
 use std::path::PathBuf;
 
-use serde::Serialize;
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use shared_types::PrimitiveOutcome;
 
 /// What to run.
@@ -84,7 +84,7 @@ impl Sweep {
     }
 }
 
-/// Why a trial did not take the bolt out.
+/// Why a trial did not take the bolt out. Its serde name is its name in `trials.csv`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum FailureReason {
@@ -109,7 +109,8 @@ pub enum FailureReason {
 }
 
 impl FailureReason {
-    const ALL: [FailureReason; 9] = [
+    /// Every reason.
+    pub const ALL: [FailureReason; 9] = [
         FailureReason::NoEngagement,
         FailureReason::CamOut,
         FailureReason::ObstacleNotCleared,
@@ -121,12 +122,7 @@ impl FailureReason {
         FailureReason::ProcessFailed,
     ];
 
-    /// The reason named `name` in `trials.csv`.
-    pub fn parse(name: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|r| r.as_str() == name)
-    }
-
-    /// Its name in `trials.csv` and the reports.
+    /// Its name in `trials.csv` (its serde name) and the reports.
     pub fn as_str(self) -> &'static str {
         match self {
             FailureReason::NoEngagement => "no_engagement",
@@ -167,12 +163,15 @@ impl FailureReason {
     }
 }
 
-/// One row of `trials.csv`.
-#[derive(Debug, Clone, Serialize)]
+/// One row of `trials.csv`. Its fields, in this order, are the file's columns and their
+/// names its header: the journal ([`crate::experiments::trials_journal`]) writes and reads
+/// the rows through serde and this struct alone.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct TrialRow {
     /// `neurosymbolic` or `classic`.
     pub method: String,
     /// The point.
+    #[serde(serialize_with = "shortest")]
     pub sigma_mm: f64,
     /// With an obstacle.
     pub obstacles: bool,
@@ -183,13 +182,45 @@ pub struct TrialRow {
     /// Primitives executed.
     pub steps: usize,
     /// Why not, for a failed trial.
+    #[serde(deserialize_with = "reason_named")]
     pub failure_reason: Option<FailureReason>,
     /// Largest spindle torque of any Insert, Nm (0 without one).
+    #[serde(serialize_with = "three_decimals")]
     pub max_insert_torque_nm: f64,
     /// The episode's length on the robot's clock, s.
+    #[serde(serialize_with = "three_decimals")]
     pub sim_s: f64,
     /// Its wall time, s.
+    #[serde(serialize_with = "three_decimals")]
     pub wall_s: f64,
+}
+
+/// Sigma as Rust prints an `f64` (`0`, `0.5`, `5`): the shortest text that reads back as
+/// the same bits, which key the trials of a run (`trials_journal::key`), and the form
+/// `trials.csv` has always had (csv's own is ryu's, `0.0`, `5.0`).
+fn shortest<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
+    s.collect_str(v)
+}
+
+/// A failure reason by its name, none for an empty field. Read here rather than derived:
+/// csv locates only the errors of the values it parses itself (numbers, flags), and a name
+/// that is no reason must still name its column.
+fn reason_named<'de, D: Deserializer<'de>>(d: D) -> Result<Option<FailureReason>, D::Error> {
+    let Some(name) = Option::<String>::deserialize(d)? else {
+        return Ok(None);
+    };
+    match FailureReason::ALL.into_iter().find(|r| r.as_str() == name) {
+        Some(r) => Ok(Some(r)),
+        None => Err(serde::de::Error::custom(format!(
+            "failure_reason: '{name}' is not a reason (one of {})",
+            FailureReason::ALL.map(FailureReason::as_str).join(", ")
+        ))),
+    }
+}
+
+/// Three decimals, the form `trials.csv` has always had for torques and times.
+fn three_decimals<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_str(&format!("{v:.3}"))
 }
 
 #[cfg(test)]
@@ -220,6 +251,13 @@ mod tests {
             let reason = FailureReason::of_outcome(name.as_str().unwrap());
             let benign = matches!(o, PrimitiveOutcome::Succeeded | PrimitiveOutcome::Preempted);
             assert_eq!(reason.is_none(), benign, "{o:?}");
+        }
+    }
+
+    #[test]
+    fn a_reason_has_one_name_in_the_csv_and_the_reports() {
+        for r in FailureReason::ALL {
+            assert_eq!(serde_json::to_value(r).unwrap(), r.as_str(), "{r:?}");
         }
     }
 }

@@ -9,13 +9,13 @@
 //! that differs in any of them is refused with the field named.
 
 use std::collections::HashMap;
-use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use serde::{Deserialize, Serialize};
 
-use crate::experiments::trial_row::{FailureReason, TrialRow, TrialsConfig};
+use crate::experiments::trial_row::{TrialRow, TrialsConfig};
+use crate::experiments::trials_csv;
 use crate::launch::binaries::resolve_binary;
 use crate::launch::launch_file::LaunchFile;
 
@@ -103,92 +103,6 @@ impl RunIdentity {
     }
 }
 
-/// The columns of `trials.csv`, its first line.
-pub const HEADER: &str =
-    "method,sigma_mm,obstacles,seed,success,steps,failure_reason,max_insert_torque_nm,sim_s,wall_s";
-
-/// One row of `trials.csv`, without its newline.
-pub fn csv_line(r: &TrialRow) -> String {
-    format!(
-        "{},{},{},{},{},{},{},{:.3},{:.3},{:.3}",
-        r.method,
-        r.sigma_mm,
-        r.obstacles,
-        r.seed,
-        r.success,
-        r.steps,
-        r.failure_reason.map_or("", FailureReason::as_str),
-        r.max_insert_torque_nm,
-        r.sim_s,
-        r.wall_s
-    )
-}
-
-/// The rows of a `trials.csv` (`path` names it in errors). A last line cut short (the run
-/// was killed while writing it) is dropped with a warning; any other bad line is an error
-/// naming its line and field.
-pub fn parse_csv(path: &Path, text: &str) -> Result<Vec<TrialRow>> {
-    let mut lines = text.split_inclusive('\n').enumerate();
-    match lines.next() {
-        Some((_, h)) if h.trim_end() == HEADER => {}
-        Some((_, h)) => bail!(
-            "{}:1: not a trials file: the header is '{}', expected '{HEADER}'",
-            path.display(),
-            h.trim_end()
-        ),
-        None => return Ok(Vec::new()),
-    }
-    let mut rows = Vec::new();
-    for (i, line) in lines {
-        if !line.ends_with('\n') {
-            eprintln!(
-                "{}:{}: the last line is cut short (the run was killed while writing it); that trial runs again",
-                path.display(),
-                i + 1
-            );
-            break;
-        }
-        let row = parse_row(line.trim_end())
-            .map_err(|e| anyhow::anyhow!("{}:{}: {e}", path.display(), i + 1))?;
-        rows.push(row);
-    }
-    Ok(rows)
-}
-
-fn parse_row(line: &str) -> Result<TrialRow, String> {
-    let f: Vec<&str> = line.split(',').collect();
-    if f.len() != 10 {
-        return Err(format!("{} fields, expected 10 ({HEADER})", f.len()));
-    }
-    fn num<T: std::str::FromStr>(name: &str, s: &str) -> Result<T, String> {
-        s.parse()
-            .map_err(|_| format!("{name}: '{s}' is not a number"))
-    }
-    let flag = |name: &str, s: &str| match s {
-        "true" => Ok(true),
-        "false" => Ok(false),
-        _ => Err(format!("{name}: '{s}' is neither true nor false")),
-    };
-    Ok(TrialRow {
-        method: f[0].to_string(),
-        sigma_mm: num("sigma_mm", f[1])?,
-        obstacles: flag("obstacles", f[2])?,
-        seed: num("seed", f[3])?,
-        success: flag("success", f[4])?,
-        steps: num("steps", f[5])?,
-        failure_reason: match f[6] {
-            "" => None,
-            s => Some(
-                FailureReason::parse(s)
-                    .ok_or_else(|| format!("failure_reason: '{s}' is not a reason"))?,
-            ),
-        },
-        max_insert_torque_nm: num("max_insert_torque_nm", f[7])?,
-        sim_s: num("sim_s", f[8])?,
-        wall_s: num("wall_s", f[9])?,
-    })
-}
-
 /// A trial's place in a run: its point and seed (sigma by its bits, as printed and read back
 /// exactly).
 pub fn key(sigma_mm: f64, seed: u64) -> (u64, u64) {
@@ -202,7 +116,7 @@ pub type Finished = HashMap<(u64, u64), TrialRow>;
 #[derive(Debug)]
 pub struct Journal {
     path: PathBuf,
-    file: std::fs::File,
+    file: csv::Writer<std::fs::File>,
 }
 
 impl Journal {
@@ -213,7 +127,7 @@ impl Journal {
         let path = dir.join("trials.csv");
         let id_path = dir.join("run.json");
         let earlier = match std::fs::read_to_string(&path) {
-            Ok(text) => parse_csv(&path, &text)?,
+            Ok(text) => trials_csv::parse(&path, &text)?,
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => Vec::new(),
             Err(e) => return Err(e).with_context(|| format!("reading {}", path.display())),
         };
@@ -252,79 +166,37 @@ impl Journal {
             .append(true)
             .open(&path)
             .with_context(|| format!("opening {}", path.display()))?;
-        Ok((Self { path, file }, done))
+        Ok((
+            Self {
+                path,
+                file: trials_csv::row_writer(file),
+            },
+            done,
+        ))
     }
 
     /// Appends a finished trial and flushes it to the OS.
     pub fn append(&mut self, row: &TrialRow) -> Result<()> {
-        writeln!(self.file, "{}", csv_line(row))
-            .with_context(|| format!("appending to {}", self.path.display()))
+        let context = || format!("appending to {}", self.path.display());
+        self.file.serialize(row).with_context(context)?;
+        self.file.flush().with_context(context)
     }
 }
 
 /// Writes `rows` as a `trials.csv` to `path` through a temporary file beside it, so `path`
 /// is never half written.
 pub fn write_csv(path: &Path, rows: &[TrialRow]) -> Result<()> {
-    let mut text = String::from(HEADER);
-    text.push('\n');
-    for r in rows {
-        text.push_str(&csv_line(r));
-        text.push('\n');
-    }
     let tmp = path.with_extension("csv.tmp");
-    std::fs::write(&tmp, text).with_context(|| format!("writing {}", tmp.display()))?;
+    std::fs::File::create(&tmp)
+        .map_err(anyhow::Error::from)
+        .and_then(|f| trials_csv::write(f, rows))
+        .with_context(|| format!("writing {}", tmp.display()))?;
     std::fs::rename(&tmp, path).with_context(|| format!("writing {}", path.display()))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn row(sigma_mm: f64, seed: u64, reason: Option<FailureReason>) -> TrialRow {
-        TrialRow {
-            method: "classic".into(),
-            sigma_mm,
-            obstacles: true,
-            seed,
-            success: reason.is_none(),
-            steps: 4,
-            failure_reason: reason,
-            max_insert_torque_nm: 4.8,
-            sim_s: 17.25,
-            wall_s: 3.5,
-        }
-    }
-
-    #[test]
-    fn rows_read_back_as_written_and_a_cut_last_line_is_dropped() {
-        let rows = [
-            row(0.5, 3, None),
-            row(2.0, 4, Some(FailureReason::NoEngagement)),
-        ];
-        let mut text = format!("{HEADER}\n");
-        for r in &rows {
-            text.push_str(&csv_line(r));
-            text.push('\n');
-        }
-        let path = Path::new("trials.csv");
-        let back = parse_csv(path, &text).unwrap();
-        assert_eq!(back.len(), 2);
-        for (a, b) in back.iter().zip(&rows) {
-            assert_eq!(csv_line(a), csv_line(b));
-        }
-        // Killed mid-line: the line is not a trial.
-        let cut = format!("{text}classic,1,true,9,fal");
-        assert_eq!(parse_csv(path, &cut).unwrap().len(), 2);
-        // A bad line inside is an error naming its line and field.
-        let bad = text.replacen("true,3,true", "true,3,maybe", 1);
-        let err = parse_csv(path, &bad).unwrap_err().to_string();
-        assert!(
-            err.contains("trials.csv:") && err.contains("success"),
-            "{err}"
-        );
-        let err = parse_csv(path, "a,b\n").unwrap_err().to_string();
-        assert!(err.contains("trials.csv:1: not a trials file"), "{err}");
-    }
 
     #[test]
     fn an_identity_names_the_field_that_differs() {
@@ -347,5 +219,41 @@ mod tests {
             ..a.clone()
         };
         assert!(a.difference(&c).unwrap().starts_with("build"));
+    }
+
+    #[test]
+    fn a_run_written_before_resumes_with_its_rows_as_they_were() {
+        let fixture = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/trials-classic");
+        let dir = std::env::temp_dir().join(format!("deploy-journal-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        for f in ["trials.csv", "run.json"] {
+            std::fs::copy(fixture.join(f), dir.join(f)).unwrap();
+        }
+        let before = std::fs::read_to_string(fixture.join("trials.csv")).unwrap();
+        let identity: RunIdentity =
+            serde_json::from_str(&std::fs::read_to_string(fixture.join("run.json")).unwrap())
+                .unwrap();
+        let refused = Journal::open(&dir, &identity, false).unwrap_err();
+        assert!(refused.to_string().contains("--resume"), "{refused}");
+        let (mut journal, done) = Journal::open(&dir, &identity, true).unwrap();
+        assert_eq!(done.len(), 6);
+        assert!(done.contains_key(&key(0.5, 11)));
+        let after = || std::fs::read_to_string(dir.join("trials.csv")).unwrap();
+        assert_eq!(after(), before, "rewritten as it was");
+        let mut next = done[&key(5.0, 11)].clone();
+        next.seed = 12;
+        journal.append(&next).unwrap();
+        assert_eq!(
+            after(),
+            format!("{before}classic,5,false,12,false,6,no_engagement,0.065,22.430,5.966\n")
+        );
+        let other = RunIdentity {
+            method: "neurosymbolic".into(),
+            ..identity
+        };
+        let refused = Journal::open(&dir, &other, true).unwrap_err().to_string();
+        assert!(refused.contains("another experiment (method"), "{refused}");
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }

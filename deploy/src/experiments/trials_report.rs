@@ -235,4 +235,49 @@ mod tests {
         assert_eq!(p.failures.get("no_engagement"), Some(&2));
         assert!((p.max_insert_torque_nm - 4.9).abs() < 1e-12);
     }
+
+    #[test]
+    fn the_figures_of_a_run_written_before_are_those_it_reported() {
+        // A run's trials.csv, and the summary.json and report.md the build that wrote it
+        // computed from that file (on --resume, every trial done).
+        let dir =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/trials-classic");
+        let read = |f: &str| std::fs::read_to_string(dir.join(f)).unwrap();
+        let rows =
+            crate::experiments::trials_csv::parse(&dir.join("trials.csv"), &read("trials.csv"))
+                .unwrap();
+        let summary: serde_json::Value = serde_json::from_str(&read("summary.json")).unwrap();
+        let sigmas = [0.0, 0.5, 5.0];
+        let points: Vec<PointSummary> = sigmas
+            .iter()
+            .map(|&s| {
+                summarise(
+                    s,
+                    &rows.iter().filter(|r| r.sigma_mm == s).collect::<Vec<_>>(),
+                )
+            })
+            .collect();
+        assert_eq!(serde_json::to_value(&points).unwrap(), summary["points"]);
+        let cfg = TrialsConfig {
+            method: "classic".into(),
+            sigmas_mm: sigmas.to_vec(),
+            obstacles: false,
+            sweep: Sweep::Pose,
+            scenario: "inaccurate".into(),
+            trials: 2,
+            seed: 10,
+            jobs: 2,
+            out: dir.clone(),
+            resume: true,
+        };
+        let table = |text: &str| -> Vec<String> {
+            text.lines()
+                .filter(|l| l.starts_with('|') || l.starts_with("- sigma"))
+                .map(str::to_owned)
+                .collect()
+        };
+        let now = report(&cfg, &points, &rows, 0.0, rows.len());
+        assert_eq!(table(&now), table(&read("report.md")));
+        assert_eq!(table(&now).len(), 7);
+    }
 }
