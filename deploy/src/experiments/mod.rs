@@ -7,6 +7,7 @@ pub mod bench_ipc;
 pub mod figure6;
 pub mod plot;
 pub mod replay;
+pub mod run_identity;
 pub mod trial_row;
 pub mod trials;
 pub mod trials_command;

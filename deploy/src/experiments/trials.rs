@@ -21,8 +21,9 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use services::{Instance, ShutdownFlag};
 
+use crate::experiments::run_identity::RunIdentity;
 use crate::experiments::trial_row::{FailureReason, TrialRow, TrialsConfig};
-use crate::experiments::trials_journal::{self, Journal, RunIdentity};
+use crate::experiments::trials_journal::{self, Journal};
 use crate::experiments::trials_report::{PointSummary, draw_charts, report, summarise};
 use crate::launch::launch_file::{LaunchFile, add_args};
 use crate::launch::summary;

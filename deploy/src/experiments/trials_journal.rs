@@ -3,105 +3,17 @@
 //! `--resume` goes on from there with the trials still missing.
 //!
 //! A run is only resumed by the same experiment: `DIR/run.json` holds what the trials'
-//! results depend on (method, sweep, scenario, first seed, and a fingerprint of the process
-//! binaries, the launch file and the scenarios, URDF and domains the processes read; the
-//! models are compiled into `perception`), and a run
-//! that differs in any of them is refused with the field named.
+//! results depend on ([`RunIdentity`]), and a run that differs in any of it is refused with
+//! the field named. The rows are read and written by [`crate::experiments::trials_csv`].
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
-use serde::{Deserialize, Serialize};
 
-use crate::experiments::trial_row::{TrialRow, TrialsConfig};
+use crate::experiments::run_identity::RunIdentity;
+use crate::experiments::trial_row::TrialRow;
 use crate::experiments::trials_csv;
-use crate::launch::binaries::resolve_binary;
-use crate::launch::launch_file::LaunchFile;
-
-/// What the results of a run's trials depend on; two runs with the same identity give the
-/// same rows for the same (sigma, seed).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct RunIdentity {
-    /// `neurosymbolic` or `classic`.
-    pub method: String,
-    /// The `obstacles` column.
-    pub obstacles: bool,
-    /// What sigma is ([`crate::experiments::trial_row::Sweep::describe`]).
-    pub sweep: String,
-    /// The simulator's scenario.
-    pub scenario: String,
-    /// Seed of trial 0.
-    pub seed: u64,
-    /// CRC-32 of every process binary of the launch file, of its process list and of the
-    /// files the processes read at run time ([`RUN_TIME_FILES`]), hex.
-    pub build: String,
-}
-
-/// The directories of the source tree whose files the processes read at run time, by
-/// default: the shipped scenarios, the robot's URDF, the planner's domain.
-const RUN_TIME_FILES: [&str; 3] = ["sim/scenarios", "sim/assets", "planner/domains"];
-
-impl RunIdentity {
-    /// The identity of `cfg` run on `base`, reading the binaries `base` starts.
-    pub fn of(base: &LaunchFile, cfg: &TrialsConfig) -> Result<Self> {
-        let mut crc = crc32fast::Hasher::new();
-        crc.update(format!("{:?}", base.processes).as_bytes());
-        for p in &base.processes {
-            let path = resolve_binary(&p.binary)
-                .map_err(|e| anyhow::anyhow!("process '{}': {e}", p.name))?;
-            let bytes =
-                std::fs::read(&path).with_context(|| format!("reading {}", path.display()))?;
-            crc.update(&bytes);
-        }
-        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
-        for dir in RUN_TIME_FILES {
-            let dir = root.join(dir);
-            let mut files: Vec<PathBuf> = match std::fs::read_dir(&dir) {
-                Ok(entries) => entries.filter_map(|e| e.ok().map(|e| e.path())).collect(),
-                // A binary run away from its source tree reads none of them.
-                Err(_) => continue,
-            };
-            files.sort();
-            for f in files.iter().filter(|f| f.is_file()) {
-                crc.update(f.file_name().unwrap_or_default().as_encoded_bytes());
-                crc.update(&std::fs::read(f).with_context(|| format!("reading {}", f.display()))?);
-            }
-        }
-        Ok(Self {
-            method: cfg.method.clone(),
-            obstacles: cfg.obstacles,
-            sweep: cfg.sweep.describe(),
-            scenario: cfg.scenario.clone(),
-            seed: cfg.seed,
-            build: format!("{:08x}", crc.finalize()),
-        })
-    }
-
-    /// The first field in which `self` (the earlier run) and `now` differ, with both values.
-    fn difference(&self, now: &Self) -> Option<String> {
-        let fields = [
-            ("method", self.method.clone(), now.method.clone()),
-            (
-                "obstacles",
-                self.obstacles.to_string(),
-                now.obstacles.to_string(),
-            ),
-            ("sweep", self.sweep.clone(), now.sweep.clone()),
-            ("scenario", self.scenario.clone(), now.scenario.clone()),
-            ("seed", self.seed.to_string(), now.seed.to_string()),
-            (
-                "build (the process binaries, the launch file, or the scenarios, URDF or domains)",
-                self.build.clone(),
-                now.build.clone(),
-            ),
-        ];
-        fields
-            .into_iter()
-            .find(|(_, a, b)| a != b)
-            .map(|(name, a, b)| format!("{name}: '{a}' then, '{b}' now"))
-    }
-}
 
 /// A trial's place in a run: its point and seed (sigma by its bits, as printed and read back
 /// exactly).
@@ -197,29 +109,6 @@ pub fn write_csv(path: &Path, rows: &[TrialRow]) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn an_identity_names_the_field_that_differs() {
-        let a = RunIdentity {
-            method: "classic".into(),
-            obstacles: false,
-            sweep: "pose".into(),
-            scenario: "inaccurate".into(),
-            seed: 0,
-            build: "0badf00d".into(),
-        };
-        assert_eq!(a.difference(&a.clone()), None);
-        let b = RunIdentity {
-            method: "neurosymbolic".into(),
-            ..a.clone()
-        };
-        assert!(a.difference(&b).unwrap().starts_with("method"));
-        let c = RunIdentity {
-            build: "12345678".into(),
-            ..a.clone()
-        };
-        assert!(a.difference(&c).unwrap().starts_with("build"));
-    }
 
     #[test]
     fn a_run_written_before_resumes_with_its_rows_as_they_were() {
