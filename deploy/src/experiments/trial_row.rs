@@ -1,9 +1,8 @@
 //! What a run of trials is and what each trial gives: the configuration ([`TrialsConfig`],
 //! [`Sweep`]), a trial's row of `trials.csv` ([`TrialRow`]) and why a trial failed
-//! ([`FailureReason`]). Running the trials ([`crate::experiments::trials`]), keeping them
-//! on disk ([`crate::experiments::trials_journal`]) and reporting them
-//! ([`crate::experiments::trials_report`]) all build on these types and on nothing of each
-//! other's.
+//! ([`FailureReason`]). Keeping the trials on disk ([`crate::experiments::trials_journal`])
+//! and reporting them ([`crate::experiments::trials_report`]) need these types and nothing
+//! of running them ([`crate::experiments::trials`]), which uses all three.
 
 use std::path::PathBuf;
 
