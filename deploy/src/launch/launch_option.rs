@@ -13,8 +13,8 @@ pub struct LaunchArgs {
     /// Launch file; without it (and without --set) the built-in deploy/launch/sim.toml.
     #[arg(long, conflicts_with = "set")]
     pub launch: Option<PathBuf>,
-    /// A shipped launch file by name, built into disasm (no source tree needed): sim (the
-    /// default), sim-rt, sim-realtime or driver-realtime.
+    /// A shipped launch file by name (deploy/launch/NAME.toml), built into disasm, so no
+    /// source tree is needed; sim is the default.
     #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(shipped::names()))]
     pub set: Option<String>,
 }
