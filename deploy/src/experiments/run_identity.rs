@@ -33,7 +33,7 @@ pub struct RunIdentity {
     /// Seed of trial 0.
     pub seed: u64,
     /// CRC-32 of the launch file's process list, of every process binary it starts and of
-    /// every file it or the scenario names ([`named_files`]), hex.
+    /// every file it or the scenario names (see the module's opening), hex.
     pub build: String,
 }
 

@@ -34,7 +34,7 @@ pub fn header() -> Result<StringRecord> {
         .clone())
 }
 
-/// A writer of `trials.csv` rows into `out`; the header is the caller's (see [`write`]).
+/// A writer of `trials.csv` rows into `out`; the header is the caller's (see [`write()`]).
 pub fn row_writer<W: Write>(out: W) -> csv::Writer<W> {
     csv::WriterBuilder::new()
         .has_headers(false)

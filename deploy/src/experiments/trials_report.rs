@@ -146,7 +146,7 @@ pub fn report(
 }
 
 /// Failed trials the report lists with their command.
-const MAX_LISTED_FAILURES: usize = 20;
+pub const MAX_LISTED_FAILURES: usize = 20;
 
 /// The success-rate and mean-steps charts of `series` (a line each), into `dir` as
 /// `{prefix}success.png` and `{prefix}steps.png`; the markdown line that names them, or
