@@ -33,9 +33,9 @@ struct Setup {
     #[arg(long, global = true)]
     models: Option<PathBuf>,
     /// The arm's URDF: where the wrist camera sits on the tool (the robot side must
-    /// simulate or be this arm).
-    #[arg(long, global = true, default_value = concat!(env!("CARGO_MANIFEST_DIR"), "/../sim/assets/xmate7.urdf"))]
-    urdf: PathBuf,
+    /// simulate or be this arm); default: the built-in arm.
+    #[arg(long, global = true)]
+    urdf: Option<PathBuf>,
     /// The URDF link that is the wrist camera's optical frame.
     #[arg(long, global = true, default_value = "wrist_camera")]
     camera_link: String,
@@ -80,8 +80,12 @@ enum Command {
 }
 
 impl Setup {
+    fn urdf_source(&self) -> robot_model::UrdfSource {
+        robot_model::UrdfSource::from_option(self.urdf.as_deref())
+    }
+
     fn geometry(&self) -> Result<WristGeometry, String> {
-        WristGeometry::from_urdf(&self.urdf, &self.camera_link, &self.tool_link)
+        WristGeometry::from_source(&self.urdf_source(), &self.camera_link, &self.tool_link)
             .map_err(|e| e.to_string())
     }
 
@@ -188,8 +192,8 @@ fn main() -> ExitCode {
     }
     let startup = Duration::from_millis(cli.startup_timeout_ms);
     services::process::run("perception", &cli.common, |ctx| {
-        let mut geometry = WristGeometry::from_urdf(
-            &cli.setup.urdf,
+        let mut geometry = WristGeometry::from_source(
+            &cli.setup.urdf_source(),
             &cli.setup.camera_link,
             &cli.setup.tool_link,
         )?;

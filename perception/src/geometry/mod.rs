@@ -324,6 +324,19 @@ impl WristGeometry {
     }
 
     /// An estimator with the default settings for the camera link `camera` on the tool link
+    /// `tool` of the arm of `source` (a URDF file, or the built-in arm).
+    pub fn from_source(
+        source: &robot_model::UrdfSource,
+        camera: &str,
+        tool: &str,
+    ) -> Result<Self, MountError> {
+        Ok(Self::new(
+            CameraMount::from_source(source, camera, tool)?,
+            GeometryConfig::default(),
+        ))
+    }
+
+    /// An estimator with the default settings for the camera link `camera` on the tool link
     /// `tool` of the URDF at `urdf`.
     pub fn from_urdf(urdf: &Path, camera: &str, tool: &str) -> Result<Self, MountError> {
         Ok(Self::new(

@@ -9,6 +9,8 @@
 use std::path::{Path, PathBuf};
 
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+use robot_model::UrdfSource;
+use robot_model::builtin::BUILTIN_URDF;
 
 /// Why the camera mount could not be read from the URDF.
 #[derive(Debug, thiserror::Error)]
@@ -158,6 +160,15 @@ fn origin(p: &urdf_rs::Pose) -> Isometry3<f64> {
 }
 
 impl CameraMount {
+    /// Reads the transform from link `camera` to link `tool` from the arm of `source`: a
+    /// URDF file, or the built-in arm.
+    pub fn from_source(source: &UrdfSource, camera: &str, tool: &str) -> Result<Self, MountError> {
+        match source {
+            UrdfSource::Builtin => Self::from_urdf_str(BUILTIN_URDF, source.name(), camera, tool),
+            UrdfSource::File(path) => Self::from_urdf(path, camera, tool),
+        }
+    }
+
     /// Reads the transform from link `camera` to link `tool` from the URDF file at `path`.
     pub fn from_urdf(path: &Path, camera: &str, tool: &str) -> Result<Self, MountError> {
         let text = std::fs::read_to_string(path).map_err(|source| MountError::Io {
