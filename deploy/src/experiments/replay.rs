@@ -12,11 +12,11 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::{Context, Result};
+use recording::{Recording, TopicReplay};
 use serde::Serialize;
 use services::ProcessReport;
 use services::machine::Machine;
 use services::realtime::RtArgs;
-use recording::{Recording, TopicReplay};
 
 use crate::launch::launch_file::{LaunchFile, ProcessSpec, RunSettings};
 use crate::launch::record::SIMULATOR;
