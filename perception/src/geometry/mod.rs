@@ -38,8 +38,8 @@ pub use components::Components;
 pub use hex_fit::{HexFit, HexFitOptions, fit_hex};
 pub use mount::{CameraMount, MountError};
 pub use plane::{
-    Plane, PlaneFit, PlaneFitOptions, PlaneSearch, PointSet, WeightedPlaneFit, fit_plane,
-    refine_plane, search_plane,
+    IndexSampler, Plane, PlaneFit, PlaneFitOptions, PlaneSearch, PointSet, WeightedPlaneFit,
+    WristLcg, fit_plane, refine_plane, search_plane,
 };
 
 /// The bolt head looked for: a regular hex prism standing on the pack.

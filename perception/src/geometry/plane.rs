@@ -8,7 +8,7 @@
 //! composes them with its own noise model.
 
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
-use rand_core::{Rng, SeedableRng};
+use rand_core::Rng;
 use rand_xoshiro::SplitMix64;
 
 /// A plane `normal . p = offset`, `normal` a unit vector.
@@ -125,11 +125,53 @@ pub struct WeightedPlaneFit {
     pub weight: f64,
 }
 
-/// A uniform index below `n` (n >= 1) from the high bits of the next draw (multiply-shift:
-/// no modulo of the low bits). Ours because rand_core has no ranges; `rand` would be a
-/// dependency for this one line.
-fn below(rng: &mut SplitMix64, n: usize) -> usize {
-    ((u128::from(rng.next_u64()) * n as u128) >> 64) as usize
+/// Where [`search_plane`] draws its sample indices from.
+pub trait IndexSampler {
+    /// An index below `n` (n >= 1).
+    fn below(&mut self, n: usize) -> usize;
+}
+
+/// The workspace's generator: a uniform index from the high bits of the next draw
+/// (multiply-shift: no modulo of the low bits). Ours because rand_core has no ranges; `rand`
+/// would be a dependency for this one line.
+impl IndexSampler for SplitMix64 {
+    fn below(&mut self, n: usize) -> usize {
+        ((u128::from(self.next_u64()) * n as u128) >> 64) as usize
+    }
+}
+
+/// The wrist camera's sample sequence (a 64-bit LCG, upper bits).
+///
+/// Kept, measured: drawing the wrist samples from SplitMix64 instead moves 10 of 80 test
+/// frames' planes by one inlier (normals by up to 4.6e-6) and with them the belief stream of
+/// every episode (`disasm run --scenario inaccurate --seed 11 --sigma-mm 3`: another belief
+/// hash; the 14-bolt pack, seed 1: a Push of 12,275 ticks instead of 6,335), so every figure
+/// the project shows (Figure 6 at 400 trials a point, the pack's 50 seeds) would have to be
+/// run again. The global camera's cover fit, whose results do not move, uses SplitMix64.
+#[derive(Debug, Clone)]
+pub struct WristLcg(u64);
+
+impl WristLcg {
+    /// The generator with its fixed seed: the same frame always gives the same samples.
+    pub fn new() -> Self {
+        Self(0x05ee_d0f9_1a7e)
+    }
+}
+
+impl Default for WristLcg {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl IndexSampler for WristLcg {
+    fn below(&mut self, n: usize) -> usize {
+        self.0 = self
+            .0
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        ((self.0 >> 33) as usize) % n.max(1)
+    }
 }
 
 /// The candidate plane through three points of `which` that the most points support, with
@@ -141,7 +183,7 @@ pub fn search_plane<P: PointSet + ?Sized>(
     points: &P,
     which: &[u32],
     search: &PlaneSearch,
-    rng: &mut SplitMix64,
+    rng: &mut impl IndexSampler,
     band: impl Fn(&Plane, u32) -> f64,
 ) -> Option<(Plane, usize)> {
     if which.len() < 3 {
@@ -151,9 +193,9 @@ pub fn search_plane<P: PointSet + ?Sized>(
     let viewpoint = &search.viewpoint;
     let mut best: Option<(usize, Plane)> = None;
     for _ in 0..search.iterations {
-        let a = points.point(which[below(rng, which.len())]);
-        let b = points.point(which[below(rng, which.len())]);
-        let c = points.point(which[below(rng, which.len())]);
+        let a = points.point(which[rng.below(which.len())]);
+        let b = points.point(which[rng.below(which.len())]);
+        let c = points.point(which[rng.below(which.len())]);
         let cross = (b - a).cross(&(c - a));
         let norm = cross.norm();
         // Three (nearly) collinear points fix no plane.
@@ -253,8 +295,7 @@ pub fn fit_plane(
         viewpoint: *viewpoint,
         tilt: Some((*up, min_cos)),
     };
-    // A fixed seed: the same frame always gives the same samples.
-    let mut rng = SplitMix64::seed_from_u64(0x05ee_d0f9_1a7e);
+    let mut rng = WristLcg::new();
     let (plane, _) = search_plane(points, which, &search, &mut rng, |_, _| options.inlier_m)?;
     let refine = |plane: &Plane, band: f64| {
         refine_plane(points, which, plane, viewpoint, |_| band, |_| 1.0).map(|r| r.fit)
