@@ -4,16 +4,41 @@
 
 use std::process::Command;
 
-fn sim(args: &[&str]) -> (i32, String) {
+/// Runs `sim` with `args` in `dir` on an instance of its own (`instance` tells apart tests
+/// that run side by side); its exit code and stderr.
+fn sim_in(dir: &str, instance: &str, args: &[&str]) -> (i32, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_sim"))
         .args(args)
-        .env("DISASM_INSTANCE", format!("sim-cli-{}", std::process::id()))
+        .current_dir(dir)
+        .env(
+            "DISASM_INSTANCE",
+            format!("{instance}-{}", std::process::id()),
+        )
         .output()
         .unwrap();
     (
         out.status.code().unwrap_or(-1),
         String::from_utf8_lossy(&out.stderr).into_owned(),
     )
+}
+
+/// `sim` with `flag value` builds its world, then stops waiting for a controller that never
+/// comes.
+fn builds_then_waits_for_peers(dir: &str, instance: &str, flag: &str, value: &str) {
+    let (code, stderr) = sim_in(
+        dir,
+        instance,
+        &[
+            flag,
+            value,
+            "--peers",
+            "rt_controller",
+            "--startup-timeout-ms",
+            "200",
+        ],
+    );
+    assert_ne!(code, 0);
+    assert!(stderr.contains("peers not ready"), "{value}: {stderr}");
 }
 
 #[test]
@@ -24,17 +49,8 @@ fn another_urdf_by_path_loads_and_a_missing_one_is_named() {
         env!("CARGO_MANIFEST_DIR"),
         "/../robot_model/tests/data/xmate7_ros.urdf"
     );
-    let (code, stderr) = sim(&[
-        "--urdf",
-        ros,
-        "--peers",
-        "rt_controller",
-        "--startup-timeout-ms",
-        "200",
-    ]);
-    assert_ne!(code, 0);
-    assert!(stderr.contains("peers not ready"), "{stderr}");
-    let (code, stderr) = sim(&["--urdf", "/nonexistent/arm.urdf"]);
+    builds_then_waits_for_peers(".", "sim-cli", "--urdf", ros);
+    let (code, stderr) = sim_in(".", "sim-cli", &["--urdf", "/nonexistent/arm.urdf"]);
     assert_ne!(code, 0);
     assert!(
         stderr.contains("/nonexistent/arm.urdf: cannot read"),
@@ -47,45 +63,13 @@ fn another_urdf_by_path_loads_and_a_missing_one_is_named() {
 /// the command runs, and one that is not there is named.
 #[test]
 fn a_shipped_scenario_runs_from_anywhere_and_a_path_is_read() {
-    let run = |args: &[&str]| {
-        let out = Command::new(env!("CARGO_BIN_EXE_sim"))
-            .args(args)
-            .current_dir("/")
-            .env(
-                "DISASM_INSTANCE",
-                format!("sim-cli-anywhere-{}", std::process::id()),
-            )
-            .output()
-            .unwrap();
-        (
-            out.status.code().unwrap_or(-1),
-            String::from_utf8_lossy(&out.stderr).into_owned(),
-        )
-    };
+    let instance = "sim-cli-anywhere";
     for name in ["obstacle", "pack"] {
-        let (code, stderr) = run(&[
-            "--scenario",
-            name,
-            "--peers",
-            "rt_controller",
-            "--startup-timeout-ms",
-            "200",
-        ]);
-        assert_ne!(code, 0);
-        assert!(stderr.contains("peers not ready"), "{name}: {stderr}");
+        builds_then_waits_for_peers("/", instance, "--scenario", name);
     }
     let file = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/accurate.toml");
-    let (code, stderr) = run(&[
-        "--scenario",
-        file,
-        "--peers",
-        "rt_controller",
-        "--startup-timeout-ms",
-        "200",
-    ]);
-    assert_ne!(code, 0);
-    assert!(stderr.contains("peers not ready"), "{stderr}");
-    let (code, stderr) = run(&["--scenario", "no_such_scenario.toml"]);
+    builds_then_waits_for_peers("/", instance, "--scenario", file);
+    let (code, stderr) = sim_in("/", instance, &["--scenario", "no_such_scenario.toml"]);
     assert_eq!(code, 2);
     assert!(
         stderr.contains("no_such_scenario.toml: cannot read"),
