@@ -30,12 +30,15 @@ pub struct CommandWatch {
     holds: u64,
     stale: u64,
     braked_at: Option<u64>,
+    /// The episode is over (its end, a stop or an error): braked whatever came.
+    ended: bool,
 }
 
 impl CommandWatch {
     /// Decides tick `tick` given the newest command of that tick that arrived in time.
     pub fn decide(&mut self, tick: u64, fresh: Option<JointCommand>) -> Action {
         match fresh {
+            _ if self.ended => Action::Brake,
             Some(cmd) if self.braked_at.is_none() => {
                 self.consecutive = 0;
                 Action::Apply(cmd)
@@ -57,6 +60,13 @@ impl CommandWatch {
         }
     }
 
+    /// The episode ends (its last tick, a stop request or an error): from now on every tick
+    /// is braked, so the arm is never left holding a command once nobody drives it. Not a
+    /// miss: [`braked_at`](Self::braked_at) keeps naming only a brake for missed commands.
+    pub fn end(&mut self) {
+        self.ended = true;
+    }
+
     /// Counts a command that arrived for another tick than the current one (ignored).
     pub fn stale(&mut self) {
         self.stale += 1;
@@ -65,7 +75,7 @@ impl CommandWatch {
     /// The status bits and consecutive-miss count to publish with the next state.
     pub fn status(&self) -> (u32, u32) {
         let mut bits = robot_status::REALTIME;
-        if self.braked_at.is_some() {
+        if self.braked_at.is_some() || self.ended {
             bits |= robot_status::BRAKED;
         } else if self.consecutive > 0 {
             bits |= robot_status::HOLDING_LAST_COMMAND;
@@ -129,6 +139,21 @@ mod tests {
         assert_eq!(bits & robot_status::HOLDING_LAST_COMMAND, 0);
         assert_eq!(missed, 20);
         assert_eq!((w.total_misses(), w.holds()), (20, 19));
+    }
+
+    #[test]
+    fn the_end_of_an_episode_brakes_whatever_arrives() {
+        let mut w = CommandWatch::default();
+        assert_eq!(
+            w.decide(0, Some(JointCommand::zero(0))),
+            Action::Apply(JointCommand::zero(0))
+        );
+        w.end();
+        assert_eq!(w.decide(1, Some(JointCommand::zero(1))), Action::Brake);
+        let (bits, missed) = w.status();
+        assert_ne!(bits & robot_status::BRAKED, 0);
+        assert_eq!(missed, 0);
+        assert_eq!(w.braked_at(), None, "not a brake for missed commands");
     }
 
     #[test]

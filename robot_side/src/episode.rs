@@ -29,6 +29,9 @@ pub struct EpisodeConfig {
     pub planner_timeout: Duration,
     /// Bound on the wait for peers before tick 0.
     pub startup_timeout: Duration,
+    /// The tick after whose step the hardware is taken to have failed (`--fail-at-tick`):
+    /// how the error path (brake, `Shutdown`, exit 1) is exercised without broken hardware.
+    pub fail_at_tick: Option<u64>,
 }
 
 /// The episode flags every robot side takes.
@@ -51,6 +54,11 @@ pub struct EpisodeArgs {
     /// simulator's clock stands still meanwhile).
     #[arg(long, default_value_t = 30_000)]
     pub planner_timeout_ms: u64,
+    /// Act as if the hardware failed after the step of this tick: the error path of the
+    /// contract (brake, announce `Shutdown`, exit 1), for the conformance suite and fault
+    /// campaigns.
+    #[arg(long, hide = true)]
+    pub fail_at_tick: Option<u64>,
 }
 
 impl EpisodeArgs {
@@ -92,6 +100,7 @@ impl EpisodeArgs {
             peer_timeout,
             startup_timeout: Duration::from_millis(self.startup_timeout_ms),
             planner_timeout: Duration::from_millis(self.planner_timeout_ms),
+            fail_at_tick: self.fail_at_tick,
         })
     }
 }
@@ -106,6 +115,7 @@ mod tests {
             peers: peers.iter().map(|p| (*p).to_owned()).collect(),
             startup_timeout_ms: 500,
             planner_timeout_ms: 30_000,
+            fail_at_tick: None,
         }
     }
 

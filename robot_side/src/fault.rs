@@ -21,16 +21,20 @@ pub enum InjectedFault {
     AnyTick,
     /// Starts ticking without waiting for its peers (`start-early`).
     StartEarly,
+    /// Leaves the arm holding its last command when asked to stop, instead of braking
+    /// (`never-brake-at-stop`).
+    NeverBrakeAtStop,
 }
 
 impl InjectedFault {
     /// Every fault with its command-line name.
-    pub const ALL: [(&'static str, InjectedFault); 5] = [
+    pub const ALL: [(&'static str, InjectedFault); 6] = [
         ("never-brake", InjectedFault::NeverBrake),
         ("accept-non-finite", InjectedFault::AcceptNonFinite),
         ("no-saturation", InjectedFault::NoSaturation),
         ("any-tick", InjectedFault::AnyTick),
         ("start-early", InjectedFault::StartEarly),
+        ("never-brake-at-stop", InjectedFault::NeverBrakeAtStop),
     ];
 
     /// The command-line name.

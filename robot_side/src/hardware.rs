@@ -32,7 +32,9 @@ pub trait RobotHardware {
     fn apply(&mut self, cmd: &JointCommand);
 
     /// Safe stop from now on: joint damping, no commanded torque, spindle off. Called on
-    /// every tick once braked; commands are never applied again in this episode.
+    /// every tick once braked, and at the end of every episode (its last tick, a stop, an
+    /// error: then one more [`step`](Self::step) is tried, which may fail again, so the
+    /// brake must hold by itself); commands are never applied again in this episode.
     fn brake(&mut self);
 
     /// Advances one tick (1 ms). An error ends the episode (the robot side announces a

@@ -11,6 +11,13 @@
 //! and counted but never awaited. The controller cannot tell this from lock-step: it answers
 //! each state as it arrives.
 //!
+//! However the episode ends, the arm is left braked: the window of the last tick, and of the
+//! wake-up that finds a stop requested, closes with the brake instead of a command, and the
+//! state that follows (the episode's last) says `BRAKED`; after an error the hardware is
+//! braked and stepped once more (where it still steps), and one last braked state is
+//! published if the bus still takes it. Only then
+//! is the end announced.
+//!
 //! [`command_check`]: crate::command_check
 
 use std::time::Duration;
@@ -135,6 +142,9 @@ pub fn run<H: RobotHardware>(
     let mut in_force_saturated = false;
     let mut stopped = false;
 
+    // The tick of the next state to publish: where the last, braked one goes after an error.
+    let mut next_state = 0u64;
+
     let result: Result<(), BodyError> = (|| {
         for k in 0..=cfg.ticks {
             let late = pacer.sleep_until(k);
@@ -142,9 +152,15 @@ pub fn run<H: RobotHardware>(
             if late > TICK_NS {
                 n.overruns += 1;
             }
-            if ctx.stop.is_requested() {
-                stopped = true;
-                return Ok(());
+            // The last tick of the episode, or a stop: this window closes with the brake, so
+            // the episode's last state shows the arm braked, whoever stops driving it next.
+            stopped = ctx.stop.is_requested();
+            let ending = stopped || k == cfg.ticks;
+            if ending && !(stopped && faults.has(InjectedFault::NeverBrakeAtStop)) {
+                watch.end();
+                if k == 0 {
+                    hw.brake();
+                }
             }
             let mut refused = false;
             if k > 0 {
@@ -163,7 +179,11 @@ pub fn run<H: RobotHardware>(
                 let (usable, was_refused, saturated) = window.check(fresh, &limits);
                 refused = was_refused;
                 let mut action = watch.decide(k - 1, usable);
-                if faults.has(InjectedFault::NeverBrake) && action == Action::Brake {
+                if faults.has(InjectedFault::NeverBrake)
+                    && action == Action::Brake
+                    && watch.braked_at().is_some()
+                    && !ending
+                {
                     action = Action::Hold;
                 }
                 match action {
@@ -179,13 +199,18 @@ pub fn run<H: RobotHardware>(
                 }
                 hw.step()?;
                 n.ticks += 1;
-            }
-            if k == cfg.ticks {
-                break;
+                if cfg.fail_at_tick == Some(k - 1) {
+                    return Err(format!(
+                        "the hardware failed after the step of tick {} (--fail-at-tick)",
+                        k - 1
+                    )
+                    .into());
+                }
             }
             let mut state = hw.measure(k);
             let (mut bits, missed) = watch.status();
-            if faults.has(InjectedFault::NeverBrake) && bits & robot_status::BRAKED != 0 {
+            if faults.has(InjectedFault::NeverBrake) && bits & robot_status::BRAKED != 0 && !ending
+            {
                 bits = (bits & !robot_status::BRAKED) | robot_status::HOLDING_LAST_COMMAND;
             }
             if refused {
@@ -198,6 +223,10 @@ pub fn run<H: RobotHardware>(
             state.missed_commands = missed;
             sent_at = monotonic_ns();
             ports.state_tx.send(&state)?;
+            next_state = k + 1;
+            if ending {
+                return Ok(());
+            }
             if k % cfg.camera_period_ticks == 0 {
                 hw.render(CameraId::Wrist, &mut wrist_frame);
                 hw.render(CameraId::Global, &mut global_frame);
@@ -214,6 +243,23 @@ pub fn run<H: RobotHardware>(
         Ok(())
     })();
 
+    if let Err(e) = &result {
+        // An error ends the episode braked too: the brake first, then one last state that
+        // says so, if the bus still takes it.
+        watch.end();
+        hw.brake();
+        // One more step carries the brake to the drives where the hardware still steps.
+        if let Err(step) = hw.step() {
+            tracing::warn!("braked after '{e}'; the step that applies the brake failed: {step}");
+        }
+        let mut state = hw.measure(next_state);
+        let (bits, missed) = watch.status();
+        state.status |= bits;
+        state.missed_commands = missed;
+        if let Err(send) = ports.state_tx.send(&state) {
+            tracing::warn!("braked after '{e}', but cannot publish the braked state: {send}");
+        }
+    }
     if let Some(tick) = watch.braked_at() {
         tracing::warn!(
             "braked at tick {tick} after {BRAKE_AFTER_MISSES} consecutive missed commands"

@@ -60,9 +60,27 @@ fn a_driver_that_starts_before_the_controller_fails_the_start_duty() {
 }
 
 #[test]
+fn a_driver_that_never_brakes_at_stop_fails_the_stop_duty() {
+    assert_caught("never-brake-at-stop", Duty::BrakeAtStop, "it is not BRAKED");
+    // The same fault leaves the end of an episode and the error path braked: it breaks
+    // exactly one duty.
+    let side = RobotSide::model_driver().with_fault("never-brake-at-stop");
+    for duty in [Duty::BrakeAtEnd, Duty::BrakeOnError] {
+        if let Err(e) = check(&side, duty) {
+            panic!("{e}");
+        }
+    }
+}
+
+#[test]
 fn a_sound_driver_passes_the_duty_the_faults_break() {
     // The control experiment: the same duties against the same binary without a fault.
-    for duty in [Duty::Start, Duty::HoldThenBrake, Duty::TorqueSaturated] {
+    for duty in [
+        Duty::Start,
+        Duty::HoldThenBrake,
+        Duty::TorqueSaturated,
+        Duty::BrakeAtStop,
+    ] {
         if let Err(e) = check(&RobotSide::model_driver(), duty) {
             panic!("{e}");
         }

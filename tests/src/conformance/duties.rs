@@ -599,3 +599,152 @@ pub fn clean_shutdown(side: &RobotSide, tag: &str) -> Verdict {
         Ok(())
     })
 }
+
+/// How one episode ended, as the stand-in controller saw it: what was announced, every state
+/// up to the announcement and after it, and the exit status.
+struct Ending {
+    announced: shared_types::SimControl,
+    states: Vec<RobotState>,
+}
+
+/// Answers every state with the hold command until the robot side announces the end on
+/// `sim/control` (bounded by `limit`), then takes the states still on their way.
+fn drive_to_the_end(
+    session: &mut Session,
+    ctl: &mut StandInController,
+    limit: Duration,
+    what: &str,
+) -> Step<Ending> {
+    let deadline = std::time::Instant::now() + limit;
+    let mut states = Vec::new();
+    let announced = loop {
+        if let Some(c) = harness(ctl.control())? {
+            break c;
+        }
+        if let Some(status) = session.robot.exited() {
+            return Err(session.fail_dead(format!(
+                "exited ({status}) {what} without announcing the end on sim/control"
+            )));
+        }
+        if std::time::Instant::now() > deadline {
+            return Err(Verdict::Fail(format!(
+                "announced nothing on sim/control within {} s {what}",
+                limit.as_secs()
+            )));
+        }
+        if let Some(s) = harness(ctl.next_state(Duration::from_millis(5)))? {
+            let cmd = ctl.hold(&s);
+            harness(ctl.send(&cmd))?;
+            states.push(s);
+        }
+    };
+    // The last state goes out before the announcement: drain what is still queued.
+    while let Some(s) = harness(ctl.next_state(Duration::from_millis(50)))? {
+        states.push(s);
+    }
+    Ok(Ending { announced, states })
+}
+
+/// The episode's last state is braked: `BRAKED`, no torque, spindle commanded off.
+fn last_state_braked(ending: &Ending, what: &str) -> Step<()> {
+    let Some(last) = ending.states.last() else {
+        return Err(Verdict::Fail(format!("no state arrived {what}")));
+    };
+    let t = last.header.tick;
+    if !has(last, robot_status::BRAKED) {
+        return Err(Verdict::Fail(format!(
+            "state {t}, the last before the end was announced {what}, has status {:#x}: it is not BRAKED; the arm must be left braked",
+            last.status
+        )));
+    }
+    if last.tau_measured.iter().any(|x| x.abs() > 0.05) {
+        return Err(Verdict::Fail(format!(
+            "state {t}, the last {what}, is braked but measures torques {:?}: a brake commands none",
+            last.tau_measured
+        )));
+    }
+    Ok(())
+}
+
+fn announced_kind(ending: &Ending, want: SimControlKind, what: &str) -> Step<()> {
+    match ending.announced.kind() {
+        Ok(k) if k == want => Ok(()),
+        other => Err(Verdict::Fail(format!(
+            "announced {other:?} {what}: it must be {want:?}"
+        ))),
+    }
+}
+
+/// SIGTERM: the arm is braked before the robot side lets go of it; the last state it
+/// publishes says so.
+pub fn brake_at_stop(side: &RobotSide, tag: &str) -> Verdict {
+    with_session(side, tag, |session| {
+        let mut ctl = session.controller()?;
+        let warm = session.drive(&mut ctl, 200, hold)?;
+        unbraked(&warm)?;
+        session.robot.signal(libc::SIGTERM);
+        let ending = drive_to_the_end(session, &mut ctl, Duration::from_secs(5), "on SIGTERM")?;
+        announced_kind(&ending, SimControlKind::Shutdown, "on SIGTERM")?;
+        last_state_braked(&ending, "on SIGTERM")
+    })
+}
+
+/// The episode's clock runs out: the last tick is braked, then `EpisodeEnd`.
+pub fn brake_at_end(side: &RobotSide, tag: &str) -> Verdict {
+    const SECONDS: f64 = 1.0;
+    let short = side.clone().with_duration_s(SECONDS);
+    with_session(&short, tag, |session| {
+        let mut ctl = session.controller()?;
+        let ending = drive_to_the_end(
+            session,
+            &mut ctl,
+            Duration::from_secs(20),
+            "at the end of a 1 s episode",
+        )?;
+        announced_kind(&ending, SimControlKind::EpisodeEnd, "after its last tick")?;
+        unbraked(&ending.states[..ending.states.len().saturating_sub(1)])?;
+        last_state_braked(&ending, "at the end of the episode")?;
+        let last = ending.states.last().map_or(0, |s| s.header.tick);
+        let ticks = (SECONDS * 1000.0) as u64;
+        if last != ticks {
+            return Err(Verdict::Fail(format!(
+                "the last state of a {SECONDS} s episode is tick {last}: it is the braked tick {ticks}, after the last step"
+            )));
+        }
+        Ok(())
+    })
+}
+
+/// The hardware fails (`--fail-at-tick`): the arm is braked, the last state says so,
+/// `Shutdown` is announced and the robot side exits with an error.
+pub fn brake_on_error(side: &RobotSide, tag: &str) -> Verdict {
+    const FAIL_AT: u64 = 300;
+    let failing = side
+        .clone()
+        .with_args(&["--fail-at-tick", &FAIL_AT.to_string()]);
+    with_session(&failing, tag, |session| {
+        let mut ctl = session.controller()?;
+        let ending = drive_to_the_end(
+            session,
+            &mut ctl,
+            Duration::from_secs(20),
+            &format!("after a hardware failure at tick {FAIL_AT}"),
+        )?;
+        announced_kind(
+            &ending,
+            SimControlKind::Shutdown,
+            "after a hardware failure",
+        )?;
+        last_state_braked(&ending, "after the hardware failed")?;
+        drop(ctl);
+        match session.robot.wait(Duration::from_secs(10)) {
+            Some(status) if !status.success() => Ok(()),
+            Some(status) => Err(Verdict::Fail(format!(
+                "exited with {status} after a hardware failure: an error is a failed exit"
+            ))),
+            None => Err(Verdict::Fail(
+                "still running 10 s after a hardware failure and the followers left".to_owned(),
+            )),
+        }
+    })
+}

@@ -42,11 +42,17 @@ pub enum Duty {
     ControllerRestart,
     /// SIGTERM: `Shutdown` on `sim/control`, exit 0, nothing left behind.
     CleanShutdown,
+    /// SIGTERM: the arm is braked before the robot side lets go, the last state says so.
+    BrakeAtStop,
+    /// The episode's last tick is braked, then `EpisodeEnd`.
+    BrakeAtEnd,
+    /// A hardware failure: braked, `Shutdown`, a failed exit.
+    BrakeOnError,
 }
 
 impl Duty {
     /// Every duty, in the contract's order.
-    pub const ALL: [Duty; 9] = [
+    pub const ALL: [Duty; 12] = [
         Duty::Start,
         Duty::StateEveryTick,
         Duty::CommandsApplyToTheirTick,
@@ -56,6 +62,9 @@ impl Duty {
         Duty::ToolSpindle,
         Duty::ControllerRestart,
         Duty::CleanShutdown,
+        Duty::BrakeAtStop,
+        Duty::BrakeAtEnd,
+        Duty::BrakeOnError,
     ];
 
     /// The duty in words, as failures name it.
@@ -70,6 +79,9 @@ impl Duty {
             Duty::ToolSpindle => "tool: the spindle follows its command",
             Duty::ControllerRestart => "survive a controller restart",
             Duty::CleanShutdown => "clean shutdown on SIGTERM",
+            Duty::BrakeAtStop => "brake at stop",
+            Duty::BrakeAtEnd => "brake at the end of the episode",
+            Duty::BrakeOnError => "brake on an error",
         }
     }
 
@@ -84,6 +96,9 @@ impl Duty {
             Duty::ToolSpindle => "spindle",
             Duty::ControllerRestart => "restart",
             Duty::CleanShutdown => "shutdown",
+            Duty::BrakeAtStop => "brk-stop",
+            Duty::BrakeAtEnd => "brk-end",
+            Duty::BrakeOnError => "brk-err",
         }
     }
 
@@ -98,6 +113,9 @@ impl Duty {
             Duty::ToolSpindle => duties::tool_spindle(side, tag),
             Duty::ControllerRestart => duties::controller_restart(side, tag),
             Duty::CleanShutdown => duties::clean_shutdown(side, tag),
+            Duty::BrakeAtStop => duties::brake_at_stop(side, tag),
+            Duty::BrakeAtEnd => duties::brake_at_end(side, tag),
+            Duty::BrakeOnError => duties::brake_on_error(side, tag),
         }
     }
 }
@@ -194,6 +212,9 @@ macro_rules! robot_side_conformance {
             tool_spindle: ToolSpindle,
             controller_restart: ControllerRestart,
             clean_shutdown: CleanShutdown,
+            brake_at_stop: BrakeAtStop,
+            brake_at_end: BrakeAtEnd,
+            brake_on_error: BrakeOnError,
         );
     };
     (@tests $module:ident, $side:expr, $($test:ident: $duty:ident,)+) => {

@@ -77,6 +77,23 @@ impl RobotSide {
         })
     }
 
+    /// The same implementation with `args` added to its flags.
+    pub fn with_args(mut self, args: &[&str]) -> Self {
+        self.args.extend(strings(args));
+        self
+    }
+
+    /// The same implementation with an episode of `seconds` (its `--duration-s` replaced,
+    /// or given).
+    pub fn with_duration_s(mut self, seconds: f64) -> Self {
+        let value = seconds.to_string();
+        match self.args.iter().position(|a| a == "--duration-s") {
+            Some(i) if i + 1 < self.args.len() => self.args[i + 1] = value,
+            _ => self.args.extend(["--duration-s".to_owned(), value]),
+        }
+        self
+    }
+
     /// The same implementation with one duty broken on purpose (`--fault NAME`).
     pub fn with_fault(mut self, fault: &str) -> Self {
         self.name = format!("{} --fault {fault}", self.name);
