@@ -195,17 +195,27 @@ fn main() -> ExitCode {
         None => {}
     }
     let startup = Duration::from_millis(cli.startup_timeout_ms);
-    services::process::run("perception", &cli.common, |ctx| {
-        let (arm, mut geometry) = cli.setup.arm_and_geometry()?;
-        let mut nets = cli.setup.nets()?;
+    let load = || -> Result<_, services::process::BodyError> {
+        let (arm, geometry) = cli.setup.arm_and_geometry()?;
+        let nets = cli.setup.nets()?;
         tracing::info!("neural predicates from {}", nets.source());
-        perception::frame_loop::run(
-            ctx,
-            arm,
-            &mut geometry,
-            &mut nets,
-            cli.common.peer_timeout(),
-            startup,
-        )
-    })
+        Ok((arm, geometry, nets))
+    };
+    services::process::serve(
+        "perception",
+        "perception",
+        &cli.common,
+        load,
+        |ctx, loaded| {
+            let (arm, mut geometry, mut nets) = loaded;
+            perception::frame_loop::run(
+                ctx,
+                arm,
+                &mut geometry,
+                &mut nets,
+                cli.common.peer_timeout(),
+                startup,
+            )
+        },
+    )
 }

@@ -41,8 +41,12 @@ fn main() -> ExitCode {
         };
     }
     let startup = Duration::from_millis(cli.startup_timeout_ms);
-    services::process::run("planner", &cli.common, |ctx| {
-        let domain = planner::domains::bolt_domain_or_file(cli.domain.as_deref())?;
+    let load = || -> Result<_, services::process::BodyError> {
+        Ok(planner::domains::bolt_domain_or_file(
+            cli.domain.as_deref(),
+        )?)
+    };
+    services::process::serve("planner", "planner", &cli.common, load, |ctx, domain| {
         planner::executive::run(ctx, domain, cli.method, cli.common.peer_timeout(), startup)
     })
 }

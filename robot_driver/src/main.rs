@@ -51,17 +51,18 @@ fn main() -> ExitCode {
         }
     };
     let faults = cli.fault.map_or(Faults::NONE, Faults::only);
-    services::process::run_as(
+    services::process::serve(
         "robot_driver",
         services::ROBOT_SIDE_NODE,
         &cli.common,
-        |ctx| {
+        || Ok(ModelDriver::new(cell)?),
+        |ctx, driver| {
             if let Some(f) = cli.fault {
                 tracing::warn!(
                     "fault injected: {f}; this robot side breaks the contract on purpose"
                 );
             }
-            let mut driver = ModelDriver::new(cell)?;
+            let mut driver = driver;
             tracing::info!(
                 urdf = %driver.arm().model().source().display(),
                 "model driver ready"

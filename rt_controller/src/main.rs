@@ -53,11 +53,20 @@ fn main() -> ExitCode {
         };
     }
     let startup = Duration::from_millis(cli.startup_timeout_ms);
-    services::process::run("rt_controller", &cli.common, |ctx| {
+    let load = || -> Result<_, services::process::BodyError> {
         let arm = cli.arm.source().compose()?;
         tracing::info!("arm {}", arm.summary());
         let model = robot_model::RobotModel::from_arm(&arm, Some(&cli.tip))?;
         let id = shared_types::ArmId::new(arm.digest, arm.dof as u32, &arm.robot.name);
-        rt_controller::control_loop::run(ctx, &model, id, cli.common.peer_timeout(), startup)
-    })
+        Ok((model, id))
+    };
+    services::process::serve(
+        "rt_controller",
+        "rt_controller",
+        &cli.common,
+        load,
+        |ctx, (model, id)| {
+            rt_controller::control_loop::run(ctx, &model, id, cli.common.peer_timeout(), startup)
+        },
+    )
 }

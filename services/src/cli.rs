@@ -22,6 +22,11 @@ pub struct ProcessArgs {
     /// Real-time settings.
     #[command(flatten)]
     pub rt: RtArgs,
+    /// Load and check everything this process would run on (files, arm, scenario, nets),
+    /// then exit without joining the bus: 0 if it would run, 2 with what would not. A
+    /// launcher asks every process of a set this before it starts many of them.
+    #[arg(long)]
+    pub check: bool,
 }
 
 impl ProcessArgs {

@@ -33,6 +33,37 @@ pub fn run(
     run_as(name, name, args, body)
 }
 
+/// [`run_as`] for a process that loads what it runs on first (files, arm, scenario, nets):
+/// with `--check` (`ProcessArgs::check`) only `load` runs, without the bus, and the exit
+/// code says whether the process would run (0, "NAME: ready" on stdout) or not (2, the
+/// error on stderr); otherwise `load` runs inside the process frame (its error ends the
+/// process with exit code 1 and the report, as any body's) and `body` gets what it loaded.
+pub fn serve<T>(
+    name: &'static str,
+    node: &str,
+    args: &ProcessArgs,
+    load: impl FnOnce() -> Result<T, BodyError>,
+    body: impl FnOnce(&mut ProcessContext, T) -> Result<(), BodyError>,
+) -> ExitCode {
+    if args.check {
+        crate::logging::init();
+        return match load() {
+            Ok(_) => {
+                println!("{name}: ready");
+                ExitCode::SUCCESS
+            }
+            Err(e) => {
+                eprintln!("{name}: {e}");
+                ExitCode::from(2)
+            }
+        };
+    }
+    run_as(name, node, args, |ctx| {
+        let loaded = load()?;
+        body(ctx, loaded)
+    })
+}
+
 /// [`run`] with a node name of its own: the robot side runs as process `name` (its logs
 /// and report) on node [`crate::ROBOT_SIDE_NODE`], whose liveness the followers watch
 /// whichever robot side it is.

@@ -256,17 +256,26 @@ fn run_process(cli: RunArgs) -> ExitCode {
         None => None,
     };
     let realtime = cli.realtime;
-    services::process::run_as("sim", services::ROBOT_SIDE_NODE, &cli.common, |ctx| {
-        tracing::info!(scenario = %cli.scenario, seed = cfg.seed, realtime, "episode");
-        let mut world = World::from_scenario(&scenario, cfg.seed)?;
-        if realtime {
-            sim::realtime::run_episode(ctx, &cfg, &mut world)
-        } else if let Some(recorder) = recorder {
-            sim::server::run_recorded_episode(ctx, &cfg, &mut world, recorder)
-        } else {
-            sim::server::run_episode(ctx, &cfg, &mut world)
-        }
-    })
+    let load = || -> Result<_, services::process::BodyError> {
+        Ok(World::from_scenario(&scenario, cfg.seed)?)
+    };
+    services::process::serve(
+        "sim",
+        services::ROBOT_SIDE_NODE,
+        &cli.common,
+        load,
+        |ctx, world| {
+            tracing::info!(scenario = %cli.scenario, seed = cfg.seed, realtime, "episode");
+            let mut world = world;
+            if realtime {
+                sim::realtime::run_episode(ctx, &cfg, &mut world)
+            } else if let Some(recorder) = recorder {
+                sim::server::run_recorded_episode(ctx, &cfg, &mut world, recorder)
+            } else {
+                sim::server::run_episode(ctx, &cfg, &mut world)
+            }
+        },
+    )
 }
 
 /// Creates the recording file with its header: the episode, our arguments, the set.

@@ -277,3 +277,114 @@ fn trials_stopped_by_sigint_keep_the_finished_ones() {
         assert!(all.contains(r), "{r} was run again or changed");
     }
 }
+
+#[test]
+fn a_series_that_cannot_run_is_refused_before_its_first_trial() {
+    let dir = scratch("trials-refused");
+    let out = dir.join("out");
+    let out_arg = out.to_str().expect("utf-8 path");
+    // A misspelt scenario: refused at once, naming the process and the scenario.
+    let run = start(
+        &bin("disasm"),
+        &[
+            "trials",
+            "--scenario",
+            "pack-rael",
+            "--trials",
+            "400",
+            "--out",
+            out_arg,
+        ],
+        &dir,
+        "misspelt",
+    );
+    let done = run.finish(Duration::from_secs(60));
+    assert!(!done.status.success(), "{}", done.stderr);
+    assert!(
+        done.stderr.contains("process 'sim'")
+            && done.stderr.contains("unknown scenario 'pack-rael'"),
+        "{}",
+        done.stderr
+    );
+    assert!(
+        !out.exists(),
+        "nothing is written for a series that cannot run"
+    );
+    // A planner option the planner does not know, through the launch file.
+    let launch = dir.join("bad-method.toml");
+    std::fs::write(
+        &launch,
+        "[run]\nends_with = \"sim\"\n\n[[process]]\nname = \"sim\"\nargs = [\"--peers\", \"rt_controller,perception,planner\"]\n\n[[process]]\nname = \"rt_controller\"\nargs = []\n\n[[process]]\nname = \"perception\"\nargs = []\n\n[[process]]\nname = \"planner\"\nargs = [\"--search\", \"fast\"]\n",
+    )
+    .expect("launch file");
+    let run = start(
+        &bin("disasm"),
+        &[
+            "trials",
+            "--trials",
+            "3",
+            "--sigma-mm",
+            "0",
+            "--launch",
+            launch.to_str().expect("utf-8 path"),
+            "--out",
+            out_arg,
+        ],
+        &dir,
+        "bad-option",
+    );
+    let done = run.finish(Duration::from_secs(60));
+    assert!(!done.status.success(), "{}", done.stderr);
+    assert!(
+        done.stderr.contains("process 'planner'") && done.stderr.contains("--search"),
+        "{}",
+        done.stderr
+    );
+}
+
+#[test]
+fn a_series_in_which_every_trial_failed_to_run_exits_non_zero() {
+    let dir = scratch("trials-all-failed");
+    let out = dir.join("out");
+    // Every trial's robot side fails after its 50th tick: the set checks out, the trials do
+    // not run to an end.
+    let launch = dir.join("failing.toml");
+    std::fs::write(
+        &launch,
+        "[run]\nends_with = \"sim\"\n\n[[process]]\nname = \"sim\"\nargs = [\"--peers\", \"rt_controller,perception,planner\", \"--realtime\", \"--fail-at-tick\", \"50\"]\n\n[[process]]\nname = \"rt_controller\"\nargs = []\n\n[[process]]\nname = \"perception\"\nargs = []\n\n[[process]]\nname = \"planner\"\nargs = []\n",
+    )
+    .expect("launch file");
+    let run = start(
+        &bin("disasm"),
+        &[
+            "trials",
+            "--trials",
+            "2",
+            "--sigma-mm",
+            "0",
+            "--jobs",
+            "2",
+            "--launch",
+            launch.to_str().expect("utf-8 path"),
+            "--out",
+            out.to_str().expect("utf-8 path"),
+        ],
+        &dir,
+        "all-failed",
+    );
+    let done = run.finish(WATCHDOG);
+    assert!(!done.status.success(), "{}", done.stderr);
+    assert!(
+        done.stderr
+            .contains("every one of the 2 trials failed to run"),
+        "{}",
+        done.stderr
+    );
+    // What was measured is kept all the same: one row per trial.
+    let csv = std::fs::read_to_string(out.join("trials.csv")).expect("trials.csv");
+    assert_eq!(
+        csv.lines().filter(|l| l.contains("process_failed")).count(),
+        2,
+        "{csv}"
+    );
+}

@@ -173,6 +173,13 @@ fn keep_failed(run_dir: &Path, out: &Path, row: &TrialRow) {
 /// Runs every trial of `cfg` on `base`, writes `trials.csv`, `summary.json`, `report.md` and
 /// the charts `success.png` and `steps.png` into `cfg.out`, and returns what they hold.
 pub fn run(base: &LaunchFile, cfg: &TrialsConfig, stop: &ShutdownFlag) -> Result<TrialsOutcome> {
+    // Every point's set would run, or nothing starts (and nothing is written).
+    let first_of_each_point = cfg
+        .sigmas_mm
+        .iter()
+        .map(|&s| launch_for(base, cfg, s, cfg.seed))
+        .collect::<Result<Vec<_>>>()?;
+    crate::launch::preflight::check_sets(&first_of_each_point)?;
     std::fs::create_dir_all(&cfg.out).with_context(|| format!("creating {}", cfg.out.display()))?;
     let all: Vec<(f64, u64)> = cfg
         .sigmas_mm
@@ -300,6 +307,18 @@ pub fn run(base: &LaunchFile, cfg: &TrialsConfig, stop: &ShutdownFlag) -> Result
     ));
     let path = cfg.out.join("report.md");
     std::fs::write(&path, &text).with_context(|| format!("writing {}", path.display()))?;
+    let failed_to_run = rows
+        .iter()
+        .filter(|r| r.failure_reason == Some(FailureReason::ProcessFailed))
+        .count();
+    if !rows.is_empty() && failed_to_run == rows.len() {
+        anyhow::bail!(
+            "every one of the {} trials failed to run (process_failed): nothing was measured; \
+             each trial's logs are in {}",
+            rows.len(),
+            cfg.out.join("failed").display()
+        );
+    }
     Ok(TrialsOutcome {
         rows,
         points,

@@ -5,6 +5,7 @@
 pub mod binaries;
 pub mod launch_file;
 pub mod launch_option;
+pub mod preflight;
 pub mod record;
 pub mod run_command;
 pub mod shipped;

@@ -38,6 +38,14 @@ pub enum ScenarioError {
         /// The operating system's reason.
         source: std::io::Error,
     },
+    /// Neither a shipped scenario nor a file.
+    #[error("unknown scenario '{name}': not a shipped one ({known}) and no such file")]
+    Unknown {
+        /// What `--scenario` said.
+        name: String,
+        /// The shipped scenarios' names.
+        known: String,
+    },
     /// Not TOML, or a key of the wrong type, or an unknown key.
     #[error("{path}:{line}:{column}: {message}")]
     Parse {
@@ -287,6 +295,12 @@ impl Scenario {
     pub fn load(name_or_path: &str) -> Result<Self, ScenarioError> {
         match shipped::text(name_or_path) {
             Some(text) => Self::from_text(text, shipped::source(name_or_path), shipped::base_dir()),
+            None if !Path::new(name_or_path).exists() && !name_or_path.contains(['/', '.']) => {
+                Err(ScenarioError::Unknown {
+                    name: name_or_path.to_owned(),
+                    known: shipped::SHIPPED.map(|(n, _)| n).join(", "),
+                })
+            }
             None => Self::from_file(Path::new(name_or_path)),
         }
     }
