@@ -5,6 +5,7 @@
 use std::time::Duration;
 
 use services::clock::{monotonic_ns, since_ns};
+use services::inject::{InjectKind, Injection};
 use services::metrics::SequenceCount;
 use services::process::{BodyError, ProcessContext};
 use services::{EpisodeFollower, LatencyHistogram, topics};
@@ -140,8 +141,10 @@ pub fn run(
     nets: &mut NeuralPredicates,
     peer_timeout: Duration,
     startup: Duration,
+    inject: Option<Injection>,
 ) -> Result<(), BodyError> {
     let p = &ctx.participant;
+    let mut injected = false;
     let wrist_rx = p.receiver(&topics::CAMERA_WRIST)?;
     let global_rx = p.receiver(&topics::CAMERA_GLOBAL)?;
     // Inputs connected before outputs exist: the robot side starts when it sees our outputs.
@@ -228,6 +231,13 @@ pub fn run(
                 if let Err(e) = global.catch_up(belief.header.tick, peer_timeout) {
                     break Err(e);
                 }
+                let mut belief = belief;
+                if let Some(i) = inject
+                    && !injected
+                    && belief.header.tick >= i.tick
+                {
+                    injected = corrupt(&mut belief, i);
+                }
                 if let Err(e) = belief_tx.send(&belief) {
                     break Err(e.into());
                 }
@@ -259,4 +269,19 @@ pub fn run(
     r.count("belief_hash", belief_hash.value());
     r.latency = vec![frame_hop.summary(), compute.summary()];
     result
+}
+
+/// Acts out an injected fault on the first belief at or after its tick: true once done.
+fn corrupt(belief: &mut PredicateBelief, inject: Injection) -> bool {
+    match inject.kind {
+        InjectKind::NanBelief => belief.bolt_offset[0] = f64::NAN,
+        InjectKind::BadProbability => belief.target_aim = [1.5, -0.5],
+        _ => return false,
+    }
+    tracing::warn!(
+        "injected {}: the belief about tick {} is corrupt on purpose",
+        inject.kind.name(),
+        belief.header.tick
+    );
+    true
 }

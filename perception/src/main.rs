@@ -196,10 +196,11 @@ fn main() -> ExitCode {
     }
     let startup = Duration::from_millis(cli.startup_timeout_ms);
     let load = || -> Result<_, services::process::BodyError> {
+        let inject = cli.common.injection("perception")?;
         let (arm, geometry) = cli.setup.arm_and_geometry()?;
         let nets = cli.setup.nets()?;
         tracing::info!("neural predicates from {}", nets.source());
-        Ok((arm, geometry, nets))
+        Ok((arm, geometry, nets, inject))
     };
     services::process::serve(
         "perception",
@@ -207,7 +208,7 @@ fn main() -> ExitCode {
         &cli.common,
         load,
         |ctx, loaded| {
-            let (arm, mut geometry, mut nets) = loaded;
+            let (arm, mut geometry, mut nets, inject) = loaded;
             perception::frame_loop::run(
                 ctx,
                 arm,
@@ -215,6 +216,7 @@ fn main() -> ExitCode {
                 &mut nets,
                 cli.common.peer_timeout(),
                 startup,
+                inject,
             )
         },
     )

@@ -42,11 +42,26 @@ fn main() -> ExitCode {
     }
     let startup = Duration::from_millis(cli.startup_timeout_ms);
     let load = || -> Result<_, services::process::BodyError> {
-        Ok(planner::domains::bolt_domain_or_file(
-            cli.domain.as_deref(),
-        )?)
+        let inject = cli.common.injection("planner")?;
+        Ok((
+            planner::domains::bolt_domain_or_file(cli.domain.as_deref())?,
+            inject,
+        ))
     };
-    services::process::serve("planner", "planner", &cli.common, load, |ctx, domain| {
-        planner::executive::run(ctx, domain, cli.method, cli.common.peer_timeout(), startup)
-    })
+    services::process::serve(
+        "planner",
+        "planner",
+        &cli.common,
+        load,
+        |ctx, (domain, inject)| {
+            planner::executive::run(
+                ctx,
+                domain,
+                cli.method,
+                cli.common.peer_timeout(),
+                startup,
+                inject,
+            )
+        },
+    )
 }

@@ -44,7 +44,16 @@ fn main() -> ExitCode {
         0,
         cli.common.peer_timeout(),
     ) {
-        Ok(cfg) => cfg,
+        Ok(mut cfg) => match cli.common.injection(services::inject::ROBOT_SIDE) {
+            Ok(inject) => {
+                cfg.inject = inject;
+                cfg
+            }
+            Err(e) => {
+                eprintln!("robot_driver: {e}");
+                return ExitCode::from(2);
+            }
+        },
         Err(e) => {
             eprintln!("robot_driver: {e}");
             return ExitCode::from(2);

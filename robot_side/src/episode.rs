@@ -32,6 +32,8 @@ pub struct EpisodeConfig {
     /// The tick after whose step the hardware is taken to have failed (`--fail-at-tick`):
     /// how the error path (brake, `Shutdown`, exit 1) is exercised without broken hardware.
     pub fail_at_tick: Option<u64>,
+    /// A fault to act out on purpose (`--inject`: a NaN state, cameras that stop).
+    pub inject: Option<services::inject::Injection>,
 }
 
 /// The episode flags every robot side takes.
@@ -101,6 +103,7 @@ impl EpisodeArgs {
             startup_timeout: Duration::from_millis(self.startup_timeout_ms),
             planner_timeout: Duration::from_millis(self.planner_timeout_ms),
             fail_at_tick: self.fail_at_tick,
+            inject: None,
         })
     }
 }

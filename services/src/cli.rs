@@ -27,12 +27,22 @@ pub struct ProcessArgs {
     /// launcher asks every process of a set this before it starts many of them.
     #[arg(long)]
     pub check: bool,
+    /// A fault to act out on purpose, `KIND@TICK` (see [`crate::inject`]); for fault
+    /// campaigns only.
+    #[arg(long, hide = true)]
+    pub inject: Option<crate::inject::Injection>,
 }
 
 impl ProcessArgs {
     /// The instance, checked.
     pub fn instance(&self) -> Result<Instance, InstanceNameError> {
         Instance::new(&self.instance)
+    }
+
+    /// The injection this process `process` was given, refused if another process
+    /// injects that kind.
+    pub fn injection(&self, process: &str) -> Result<Option<crate::inject::Injection>, String> {
+        self.inject.map(|i| i.check_for(process)).transpose()
     }
 
     /// The peer timeout as a duration.

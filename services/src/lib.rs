@@ -11,6 +11,7 @@ pub mod bus;
 pub mod cli;
 pub mod clock;
 pub mod follower;
+pub mod inject;
 pub mod instance;
 pub mod lockstep;
 pub mod logging;

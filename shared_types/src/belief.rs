@@ -97,6 +97,45 @@ impl PredicateBelief {
         }
     }
 
+    /// Why this belief cannot be used, if it cannot: a predicate that is not a probability
+    /// pair (each in [0, 1]), a bolt offset or obstacle that is not finite, an uncertainty
+    /// that is NaN or negative (infinite is "unknown"), more obstacles than the capacity. The
+    /// planner and the controller drop such a belief and count it, so a corrupt or
+    /// deliberately bad perception output never steers a primitive.
+    pub fn check(&self) -> Result<(), &'static str> {
+        let probability = |p: &[f32; 2]| p.iter().all(|v| (0.0..=1.0).contains(v));
+        if !probability(&self.target_aim) {
+            return Err("target_aim is not a pair of probabilities in [0, 1]");
+        }
+        if !probability(&self.target_clear) {
+            return Err("target_clear is not a pair of probabilities in [0, 1]");
+        }
+        if !self.bolt_offset.iter().all(|v| v.is_finite()) {
+            return Err("bolt_offset is not finite");
+        }
+        let sigma = |s: &[f64; 3]| s.iter().all(|v| *v >= 0.0);
+        if !sigma(&self.bolt_offset_std) {
+            return Err("bolt_offset_std is NaN or negative");
+        }
+        if self.num_obstacles as usize > MAX_OBSTACLES {
+            return Err("num_obstacles is above the capacity");
+        }
+        for o in self.obstacles() {
+            let finite = o
+                .position
+                .iter()
+                .chain(&o.half_extent)
+                .all(|v| v.is_finite());
+            if !finite || !sigma(&o.position_std) {
+                return Err("an obstacle estimate is not finite");
+            }
+        }
+        if !(0.0..=1.0).contains(&self.valid_fraction) {
+            return Err("valid_fraction is not in [0, 1]");
+        }
+        Ok(())
+    }
+
     /// The valid obstacle estimates (clamped to the capacity if the count is corrupt).
     pub fn obstacles(&self) -> &[ObstacleEstimate] {
         let n = (self.num_obstacles as usize).min(MAX_OBSTACLES);
@@ -110,3 +149,30 @@ const _: () = assert!(core::mem::size_of::<ObstacleEstimate>() == 72);
 const _: () =
     assert!(core::mem::size_of::<PredicateBelief>() == 24 + 16 + 48 + 72 * MAX_OBSTACLES + 16);
 const _: () = assert!(core::mem::align_of::<PredicateBelief>() == 8);
+
+#[cfg(test)]
+mod check_tests {
+    use super::*;
+
+    #[test]
+    fn a_belief_with_a_bad_field_is_refused_naming_it() {
+        let good = PredicateBelief::uninformed(3);
+        assert_eq!(good.check(), Ok(()));
+        let mut b = good;
+        b.target_aim = [1.5, -0.5];
+        assert!(b.check().unwrap_err().contains("target_aim"));
+        let mut b = good;
+        b.target_clear[1] = f32::NAN;
+        assert!(b.check().unwrap_err().contains("target_clear"));
+        let mut b = good;
+        b.bolt_offset[2] = f64::NAN;
+        assert!(b.check().unwrap_err().contains("bolt_offset"));
+        let mut b = good;
+        b.num_obstacles = 1;
+        b.obstacles[0].position[0] = f64::INFINITY;
+        assert!(b.check().unwrap_err().contains("obstacle"));
+        let mut b = good;
+        b.num_obstacles = 99;
+        assert!(b.check().unwrap_err().contains("capacity"));
+    }
+}

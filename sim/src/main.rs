@@ -239,7 +239,16 @@ fn run_process(cli: RunArgs) -> ExitCode {
         cli.seed,
         cli.common.peer_timeout(),
     ) {
-        Ok(cfg) => cfg,
+        Ok(mut cfg) => match cli.common.injection(services::inject::ROBOT_SIDE) {
+            Ok(inject) => {
+                cfg.inject = inject;
+                cfg
+            }
+            Err(e) => {
+                eprintln!("sim: {e}");
+                return ExitCode::from(2);
+            }
+        },
         Err(e) => {
             eprintln!("sim: {e}");
             return ExitCode::from(2);
@@ -330,6 +339,7 @@ fn run_replay(cli: &RunArgs, path: &std::path::Path) -> ExitCode {
         startup_timeout: std::time::Duration::from_millis(cli.episode.startup_timeout_ms),
         planner_timeout: std::time::Duration::from_millis(cli.episode.planner_timeout_ms),
         fail_at_tick: cli.episode.fail_at_tick,
+        inject: None,
     };
     services::process::run_as("sim", services::ROBOT_SIDE_NODE, &cli.common, |ctx| {
         tracing::info!(recording = %path.display(), seed = cfg.seed, "replay");

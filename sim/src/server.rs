@@ -22,6 +22,7 @@ use recording::{BusTap, RecordWriter, RecordedTopic, frame_bytes, message_bytes}
 use robot_side::EpisodeConfig;
 use robot_side::ports::{RobotSidePorts, frame_buffers};
 use services::clock::{monotonic_ns, since_ns};
+use services::inject::InjectKind;
 use services::lockstep::{LockstepError, await_tick};
 use services::metrics::StreamHash;
 use services::process::{BodyError, ProcessContext};
@@ -204,13 +205,21 @@ pub fn run_lockstep<P: Plant, T: BusTap>(
         let task = plant.task_spec()?;
         task_tx.send(&task)?;
         tap.tap(RecordedTopic::Task, message_bytes(&task));
+        let inject = cfg.inject;
         for tick in 0..cfg.ticks {
-            let state = plant.measure(tick)?;
+            let mut state = plant.measure(tick)?;
+            if inject.is_some_and(|i| i.fires(InjectKind::NanState, tick)) {
+                tracing::warn!(
+                    "injected nan-state: the state of tick {tick} has a NaN joint angle"
+                );
+                state.q[0] = f64::NAN;
+            }
             hash_state(&mut state_hash, &state);
             let sent_at = monotonic_ns();
             state_tx.send(&state)?;
             tap.tap(RecordedTopic::State, message_bytes(&state));
-            let camera_tick = tick % cfg.camera_period_ticks == 0;
+            let camera_tick = tick % cfg.camera_period_ticks == 0
+                && !inject.is_some_and(|i| i.active(InjectKind::CameraStops, tick));
             if camera_tick {
                 plant.render(CameraId::Wrist, &mut wrist_frame)?;
                 plant.render(CameraId::Global, &mut global_frame)?;

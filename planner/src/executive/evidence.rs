@@ -9,10 +9,10 @@
 pub const INSERT_MISS_LIKELIHOOD_RATIO: f64 = 0.02;
 
 /// The probability that a predicate holds from its softmax `[true, false]`; an unusable
-/// softmax (not finite, or all zero) says nothing: 0.5.
+/// softmax (not finite, negative, or all zero) says nothing: 0.5.
 pub(super) fn p_true(softmax: [f32; 2]) -> f64 {
     let (t, f) = (f64::from(softmax[0]), f64::from(softmax[1]));
-    if t + f > 0.0 && t.is_finite() && f.is_finite() {
+    if t + f > 0.0 && t >= 0.0 && f >= 0.0 && t.is_finite() && f.is_finite() {
         t / (t + f)
     } else {
         0.5
@@ -42,6 +42,11 @@ mod tests {
         assert_eq!(p_true([1.0, 3.0]), 0.25);
         assert_eq!(p_true([0.0, 0.0]), 0.5);
         assert_eq!(p_true([f32::NAN, 0.5]), 0.5);
+        assert_eq!(
+            p_true([1.5, -0.5]),
+            0.5,
+            "a negative entry is no probability"
+        );
     }
 
     #[test]

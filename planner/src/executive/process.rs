@@ -8,6 +8,8 @@ use std::time::Duration;
 use services::process::{BodyError, ProcessContext};
 use shared_types::{CoarseBolts, Header, PlanState, PlannerStatus, PrimitiveResult};
 
+use services::inject::{InjectKind, Injection};
+
 use super::Method;
 use super::state_machine::{Decision, Executive};
 use crate::ast::Domain;
@@ -24,6 +26,7 @@ pub fn run(
     method: Method,
     peer_timeout: Duration,
     startup: Duration,
+    inject: Option<Injection>,
 ) -> std::result::Result<(), BodyError> {
     use services::clock::since_ns;
     use services::{EpisodeFollower, LatencyHistogram, topics};
@@ -48,13 +51,24 @@ pub fn run(
     let mut started = false;
     let mut waiting: Option<PrimitiveResult> = None;
     let mut survey_answer: Option<CoarseBolts> = None;
+    let mut refused_beliefs = 0u64;
+    // Since when a result has waited for the belief about its frame.
+    let mut belief_wait: Option<std::time::Instant> = None;
+    let mut silent = false;
 
     let result: std::result::Result<(), BodyError> = loop {
         let mut heard = false;
         while let Some(b) = belief_rx.try_recv()? {
             hop.record_ns(since_ns(b.header.stamp_ns));
-            log.push(b);
             heard = true;
+            if let Err(why) = b.check() {
+                refused_beliefs += 1;
+                if refused_beliefs == 1 {
+                    tracing::warn!("belief about tick {} refused: {why}", b.header.tick);
+                }
+                continue;
+            }
+            log.push(b);
         }
         if exec.is_none()
             && let Some(task) = task_rx.try_recv()?
@@ -83,15 +97,38 @@ pub fn run(
                 && let Some(r) = result_rx.recv_timeout(POLL)?
             {
                 heard = true;
-                waiting = Some(r);
+                if inject.is_some_and(|i| i.active(InjectKind::PlannerSilent, r.header.tick)) {
+                    if !silent {
+                        tracing::warn!(
+                            "injected planner-silent: the result of tick {} is not answered, nor any after it",
+                            r.header.tick
+                        );
+                    }
+                    silent = true;
+                } else {
+                    waiting = Some(r);
+                }
             }
-            // A result is answered once the belief about its frame is in.
+            // A result is answered once the belief about its frame is in; a belief that
+            // does not come within the peer timeout means perception or the cameras stopped.
             if let Some(r) = waiting
                 && belief.header.tick >= e.frame_for(r.header.tick)
             {
                 waiting = None;
+                belief_wait = None;
                 decision = e.on_result(&r, &belief)?;
-            } else if waiting.is_some() {
+            } else if let Some(r) = waiting {
+                let since = *belief_wait.get_or_insert_with(std::time::Instant::now);
+                if since.elapsed() > peer_timeout {
+                    break Err(format!(
+                        "no belief about the frame of tick {} (the result of goal {}) within {} ms; the newest is about tick {}: perception or the cameras stopped",
+                        e.frame_for(r.header.tick),
+                        r.goal_id,
+                        peer_timeout.as_millis(),
+                        belief.header.tick
+                    )
+                    .into());
+                }
                 std::thread::sleep(POLL);
             }
             if decision.is_some() {
@@ -137,6 +174,7 @@ pub fn run(
         }
     };
     let r = &mut ctx.report;
+    r.count("refused_beliefs", refused_beliefs);
     r.count("beliefs", log.seq.received);
     r.count("beliefs_out_of_order", log.out_of_order);
     r.count("beliefs_missed", log.seq.missed);
