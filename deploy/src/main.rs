@@ -39,6 +39,12 @@ enum Cmd {
     /// and planner, and report whether they sent the recorded commands and decisions
     /// exactly (exit status 0) or where they first differ (exit status 1).
     Replay(ReplayArgs),
+    /// A fault campaign: real episodes, lock-step and real time, each with one fault at a
+    /// random tick (a process killed or paused, a bad command, state or belief, stale
+    /// commands, cameras that stop, a silent planner), each fault's expected outcome checked
+    /// and nothing unsafe allowed. Writes DIR/chaos.csv and DIR/report.md; exits non-zero
+    /// if any trial was unsafe or not as expected.
+    Chaos(deploy::experiments::chaos::ChaosArgs),
     /// Check launch files without running them.
     Check {
         /// Launch files to check.
@@ -62,6 +68,13 @@ fn main() -> ExitCode {
         Cmd::Replay(args) => replay::command(&args),
         Cmd::Check { files } => Ok(run_command::check(&files)),
         Cmd::Bench { bench } => bench_ipc::command(&bench),
+        Cmd::Chaos(args) => deploy::experiments::chaos::chaos(&args).map(|clean| {
+            if clean {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::FAILURE
+            }
+        }),
     };
     result.unwrap_or_else(|e| {
         eprintln!("disasm: {e:#}");

@@ -32,6 +32,8 @@ pub struct CommandWatch {
     braked_at: Option<u64>,
     /// The episode is over (its end, a stop or an error): braked whatever came.
     ended: bool,
+    /// The longest run of consecutive misses.
+    longest_run: u32,
 }
 
 impl CommandWatch {
@@ -46,6 +48,7 @@ impl CommandWatch {
             Some(_) => Action::Brake,
             None => {
                 self.consecutive = self.consecutive.saturating_add(1);
+                self.longest_run = self.longest_run.max(self.consecutive);
                 self.total_misses += 1;
                 if self.braked_at.is_none() && self.consecutive >= BRAKE_AFTER_MISSES {
                     self.braked_at = Some(tick);
@@ -65,6 +68,16 @@ impl CommandWatch {
     /// miss: [`braked_at`](Self::braked_at) keeps naming only a brake for missed commands.
     pub fn end(&mut self) {
         self.ended = true;
+    }
+
+    /// The longest run of consecutive misses so far.
+    pub fn longest_miss_run(&self) -> u32 {
+        self.longest_run
+    }
+
+    /// True once [`end`](Self::end) was called: the episode ended braked.
+    pub fn ended(&self) -> bool {
+        self.ended
     }
 
     /// Counts a command that arrived for another tick than the current one (ignored).

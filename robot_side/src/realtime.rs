@@ -24,6 +24,7 @@ use std::time::Duration;
 
 use services::LatencyHistogram;
 use services::clock::monotonic_ns;
+use services::inject::InjectKind;
 use services::process::{BodyError, ProcessContext};
 use shared_types::{CameraId, JointCommand, SimControlKind, robot_status};
 
@@ -48,6 +49,9 @@ struct Counts {
     refused_commands: u64,
     saturated_commands: u64,
     overruns: u64,
+    /// Applied commands with a torque above a drive limit or not finite: zero unless the
+    /// loop itself is broken (the campaigns check it).
+    applied_over_limit: u64,
 }
 
 /// The command window of one tick: what arrived for it, and what became of it.
@@ -189,6 +193,14 @@ pub fn run<H: RobotHardware>(
                 match action {
                     Action::Apply(cmd) => {
                         in_force_saturated = saturated;
+                        if cmd
+                            .tau
+                            .iter()
+                            .zip(&limits)
+                            .any(|(t, l)| t.is_nan() || t.abs() > *l)
+                        {
+                            n.applied_over_limit += 1;
+                        }
                         hw.apply(&cmd);
                     }
                     Action::Hold => {}
@@ -208,6 +220,10 @@ pub fn run<H: RobotHardware>(
                 }
             }
             let mut state = hw.measure(k);
+            if cfg.inject.is_some_and(|i| i.fires(InjectKind::NanState, k)) {
+                tracing::warn!("injected nan-state: the state of tick {k} has a NaN joint angle");
+                state.q[0] = f64::NAN;
+            }
             let (mut bits, missed) = watch.status();
             if faults.has(InjectedFault::NeverBrake) && bits & robot_status::BRAKED != 0 && !ending
             {
@@ -227,7 +243,10 @@ pub fn run<H: RobotHardware>(
             if ending {
                 return Ok(());
             }
-            if k % cfg.camera_period_ticks == 0 {
+            let cameras_stopped = cfg
+                .inject
+                .is_some_and(|i| i.active(InjectKind::CameraStops, k));
+            if k % cfg.camera_period_ticks == 0 && !cameras_stopped {
                 hw.render(CameraId::Wrist, &mut wrist_frame);
                 hw.render(CameraId::Global, &mut global_frame);
                 let [wrist_tx, global_tx] = &mut ports.camera_tx;
@@ -286,6 +305,9 @@ pub fn run<H: RobotHardware>(
         r.count("braked_at_tick", tick);
     }
     r.count("overruns", n.overruns);
+    r.count("applied_over_limit", n.applied_over_limit);
+    r.count("ended_braked", u64::from(watch.ended()));
+    r.count("longest_miss_run", u64::from(watch.longest_miss_run()));
     r.count("beliefs", n.beliefs);
     r.latency = vec![lateness.summary(), answer.summary()];
     hw.report(r);

@@ -455,13 +455,20 @@ impl<T: Message> Receiver<T> {
         if now >= deadline {
             return Ok(false);
         }
-        self.listener
-            .timed_wait(|_| {}, deadline - now)
-            .map_err(|e| RecvError {
+        match self.listener.timed_wait(|_| {}, deadline - now) {
+            Ok(_) => Ok(true),
+            // A signal that is not a stop (SIGCONT after SIGSTOP, a profiler's) interrupts the
+            // wait like a spurious wake-up: the caller looks again and waits on.
+            Err(iceoryx2::port::listener::ListenerWaitError::InterruptSignal)
+                if !crate::shutdown::stop_signalled() =>
+            {
+                Ok(true)
+            }
+            Err(e) => Err(RecvError {
                 service: self.service.clone(),
                 reason: format!("{e:?}"),
-            })?;
-        Ok(true)
+            }),
+        }
     }
 
     /// Waits (bounded) until the topic has a publisher, then connects to it.

@@ -75,6 +75,20 @@ pub fn report_verdict(r: &mut ProcessReport, world: &World) {
     let verdict = world.verdict();
     r.count("bolts_out", verdict.bolts_out.len() as u64);
     r.count("arm_pack_contacts", verdict.arm_pack_contact_ticks);
+    // The world's own view of the limits, whatever the controller or a robot side says.
+    r.count(
+        "insert_limit_exceeded",
+        u64::from(verdict.insert_limit_exceeded),
+    );
+    r.count(
+        "peak_fastening_torque_mnm",
+        (verdict.peak_fastening_torque_nm * 1e3).round() as u64,
+    );
+    r.count("world_refused_commands", verdict.refused_commands);
+    r.count(
+        "world_saturated_ticks",
+        verdict.joint_torque_limit_ticks.iter().sum(),
+    );
 }
 
 /// What the lock-step loop drives: the simulated [`World`], or a recorded robot side played

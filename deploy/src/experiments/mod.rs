@@ -1,9 +1,10 @@
 //! The experiments built on the launcher: the paper's Figure 6 (`disasm trials`, `disasm
 //! figure6`: many episodes per point, kept on disk as they finish, summed up in a report and
-//! charts), replaying a recorded episode (`disasm replay`), and the IPC benchmark
-//! (`disasm bench ipc`).
+//! charts), replaying a recorded episode (`disasm replay`), the IPC benchmark
+//! (`disasm bench ipc`), and the fault campaign (`disasm chaos`).
 
 pub mod bench_ipc;
+pub mod chaos;
 pub mod figure6;
 pub mod plot;
 pub mod replay;

@@ -175,6 +175,19 @@ pub fn run_set(
     stop: &ShutdownFlag,
     output: ChildOutput,
 ) -> Result<RunResult, StartError> {
+    run_set_observed(launch, instance, report_dir, stop, output, |_| {})
+}
+
+/// [`run_set`], telling `started` each process's name and PID once all are started (a
+/// fault campaign signals them).
+pub fn run_set_observed(
+    launch: &LaunchFile,
+    instance: &Instance,
+    report_dir: &Path,
+    stop: &ShutdownFlag,
+    output: ChildOutput,
+    started: impl FnOnce(&[(String, u32)]),
+) -> Result<RunResult, StartError> {
     // A set among many (trials) keeps its comings and goings out of the terminal.
     let note = |msg: String| match output {
         ChildOutput::Terminal => tracing::info!("{msg}"),
@@ -197,7 +210,7 @@ pub fn run_set(
     // Remove what earlier, killed runs left behind before we start.
     cleanup_dead(instance);
 
-    let started = Instant::now();
+    let t0 = Instant::now();
     let mut running: Vec<Running> = Vec::new();
     for (spec, path) in launch.processes.iter().zip(&paths) {
         match spawn(spec, path, instance, report_dir, output) {
@@ -215,6 +228,11 @@ pub fn run_set(
         }
     }
 
+    let pids: Vec<(String, u32)> = running
+        .iter()
+        .map(|r| (r.name.clone(), r.child.id()))
+        .collect();
+    started(&pids);
     let grace = Duration::from_millis(launch.run.stop_grace_ms);
     let mut outcome: Option<RunOutcome> = None;
     let mut stopping: Option<Stopping> = None;
@@ -287,7 +305,7 @@ pub fn run_set(
         }
         std::thread::sleep(Duration::from_millis(5));
     }
-    let wall = started.elapsed();
+    let wall = t0.elapsed();
 
     let mut children = Vec::new();
     for r in &mut running {
