@@ -1,10 +1,12 @@
-//! The model driver: the cell's arm, spindle and cameras behind [`RobotHardware`].
+//! The model driver: the cell's arm, spindle and cameras behind [`RobotHardware`]; its
+//! cameras ([`PlaneCameras`]) render on the loop's render thread from the wrist camera's pose
+//! at each camera tick, the one thing of the scene that moves.
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use robot_model::{FrameId, ModelError, RobotModel};
-use robot_side::RobotHardware;
-use services::ProcessReport;
+use robot_side::{CameraRenderer, RobotHardware};
 use services::process::BodyError;
+use services::{OpenError, Participant, ProcessReport};
 use shared_types::{
     CameraId, DepthFrame, JointCommand, NUM_JOINTS, Pose, RobotState, SpindleMode, TaskSpec,
 };
@@ -142,6 +144,15 @@ impl ModelDriver {
         &self.arm
     }
 
+    /// The wrist camera's pose now (camera to base).
+    fn wrist_camera_pose(&self) -> Isometry3<f64> {
+        let poses = self.arm.model().link_poses(self.arm.q());
+        self.arm
+            .model()
+            .frame_pose(&poses, self.wrist_link)
+            .unwrap_or(poses.tip)
+    }
+
     /// What the flange sensor reads with nothing touching the tool: its weight, flange frame.
     fn flange_wrench(&self, poses: &robot_model::LinkPoses) -> [f64; 6] {
         let model = self.arm.model();
@@ -156,6 +167,8 @@ impl ModelDriver {
 }
 
 impl RobotHardware for ModelDriver {
+    type Cameras = PlaneCameras;
+
     fn torque_limits(&self) -> [f64; NUM_JOINTS] {
         self.arm.torque_limits()
     }
@@ -211,27 +224,74 @@ impl RobotHardware for ModelDriver {
         s
     }
 
-    fn render(&mut self, camera: CameraId, frame: &mut DepthFrame) {
-        frame.arm = self.arm_id;
-        let plane = self.cell.scene.plane_z_m;
-        match camera {
-            CameraId::Wrist => {
-                let poses = self.arm.model().link_poses(self.arm.q());
-                let pose = self
-                    .arm
-                    .model()
-                    .frame_pose(&poses, self.wrist_link)
-                    .unwrap_or(poses.tip);
-                self.wrist.render(&pose, plane, self.tick, frame);
-            }
-            CameraId::Global => self
-                .global
-                .render(&self.global_pose, plane, self.tick, frame),
-        }
+    fn cameras(&mut self) -> Result<PlaneCameras, BodyError> {
+        Ok(PlaneCameras {
+            wrist: self.wrist.clone(),
+            global: self.global.clone(),
+            global_pose: self.global_pose,
+            plane_z: self.cell.scene.plane_z_m,
+            arm_id: self.arm_id,
+        })
+    }
+
+    fn snapshot(&mut self, scene: &mut WristPose) {
+        scene.tick = self.tick;
+        scene.camera = self.wrist_camera_pose();
     }
 
     fn report(&self, report: &mut ProcessReport) {
         report.count("model_time_ms", self.tick);
+    }
+}
+
+/// What the cameras need of a camera tick: the wrist camera's pose (the plane and the global
+/// camera never move).
+#[derive(Debug, Clone, Copy)]
+pub struct WristPose {
+    /// The driver's tick it was taken at.
+    pub tick: u64,
+    /// Camera to base.
+    pub camera: Isometry3<f64>,
+}
+
+/// The driver's two cameras, rendering the flat scene on the loop's render thread.
+#[derive(Debug, Clone)]
+pub struct PlaneCameras {
+    wrist: PlaneCamera,
+    global: PlaneCamera,
+    global_pose: Isometry3<f64>,
+    plane_z: f64,
+    arm_id: shared_types::ArmId,
+}
+
+impl CameraRenderer for PlaneCameras {
+    type Scene = WristPose;
+    type Ports = ();
+
+    fn scene_buffer(&self) -> WristPose {
+        WristPose {
+            tick: 0,
+            camera: Isometry3::identity(),
+        }
+    }
+
+    fn open_ports(&mut self, _: &Participant) -> Result<(), OpenError> {
+        Ok(())
+    }
+
+    fn render(
+        &mut self,
+        scene: &WristPose,
+        wrist: &mut DepthFrame,
+        global: &mut DepthFrame,
+    ) -> Result<(), BodyError> {
+        wrist.arm = self.arm_id;
+        global.arm = self.arm_id;
+        self.wrist
+            .render(&scene.camera, self.plane_z, scene.tick, wrist);
+        self.global
+            .render(&self.global_pose, self.plane_z, scene.tick, global);
+        Ok(())
     }
 }
 
@@ -261,12 +321,19 @@ mod tests {
         let task = d.task_spec().unwrap();
         assert_eq!(task.bolt_count, 1);
         assert_eq!(task.camera_period_ticks, 33);
+        let mut cameras = d.cameras().unwrap();
+        let mut scene = cameras.scene_buffer();
+        d.snapshot(&mut scene);
         let mut frame = DepthFrame::empty(CameraId::Wrist, 0, 0).unwrap();
-        d.render(CameraId::Wrist, &mut frame);
+        let mut global = DepthFrame::empty(CameraId::Global, 0, 0).unwrap();
+        cameras.render(&scene, &mut frame, &mut global).unwrap();
         // The tool points down at the plane from a few centimetres: most pixels see it.
         let px = frame.pixels().unwrap();
         let seen = px.iter().filter(|d| **d > 0.0).count();
         assert!(seen > px.len() / 2, "{seen} of {}", px.len());
+        assert_eq!(frame.camera(), Ok(CameraId::Wrist));
+        assert_eq!(global.camera(), Ok(CameraId::Global));
+        assert_eq!(frame.arm, d.arm_id);
     }
 
     #[test]

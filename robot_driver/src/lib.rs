@@ -16,4 +16,4 @@ pub mod driver;
 pub mod spindle;
 
 pub use cell::{Cell, CellError};
-pub use driver::{DriverError, ModelDriver};
+pub use driver::{DriverError, ModelDriver, PlaneCameras, WristPose};

@@ -2,6 +2,8 @@
 
 use std::time::Duration;
 
+use services::realtime::CpuList;
+
 /// The peers a robot side can wait for before tick 0.
 pub const KNOWN_PEERS: [&str; 3] = ["rt_controller", "perception", "planner"];
 
@@ -29,6 +31,8 @@ pub struct EpisodeConfig {
     pub planner_timeout: Duration,
     /// Bound on the wait for peers before tick 0.
     pub startup_timeout: Duration,
+    /// CPUs of the real-time loop's render thread (`None`: those of the process).
+    pub render_cpus: Option<CpuList>,
 }
 
 /// The episode flags every robot side takes.
@@ -51,6 +55,10 @@ pub struct EpisodeArgs {
     /// simulator's clock stands still meanwhile).
     #[arg(long, default_value_t = 30_000)]
     pub planner_timeout_ms: u64,
+    /// Pin the render thread of the real-time mode to these CPUs, e.g. `0` (default: the
+    /// process's CPUs). It always runs under normal scheduling, below the 1 kHz thread.
+    #[arg(long)]
+    pub render_cpus: Option<CpuList>,
 }
 
 impl EpisodeArgs {
@@ -92,6 +100,7 @@ impl EpisodeArgs {
             peer_timeout,
             startup_timeout: Duration::from_millis(self.startup_timeout_ms),
             planner_timeout: Duration::from_millis(self.planner_timeout_ms),
+            render_cpus: self.render_cpus.clone(),
         })
     }
 }
@@ -106,6 +115,7 @@ mod tests {
             peers: peers.iter().map(|p| (*p).to_owned()).collect(),
             startup_timeout_ms: 500,
             planner_timeout_ms: 30_000,
+            render_cpus: None,
         }
     }
 

@@ -3,20 +3,29 @@
 
 use services::ProcessReport;
 use services::process::BodyError;
-use shared_types::{CameraId, DepthFrame, JointCommand, NUM_JOINTS, RobotState, TaskSpec};
+use shared_types::{JointCommand, NUM_JOINTS, RobotState, TaskSpec};
+
+use crate::render::CameraRenderer;
 
 /// The arm, the nutrunner and the cameras of one robot side: simulated, modelled or real.
 ///
-/// [`crate::realtime::run`] calls these in a fixed order every tick k: for k > 0
-/// [`apply`](Self::apply) (a fresh, checked command) or [`brake`](Self::brake) (or neither,
-/// to hold), then [`step`](Self::step); then [`measure`](Self::measure)`(k)`, and at camera
-/// ticks [`render`](Self::render) both cameras and [`frames_sent`](Self::frames_sent). None
-/// of them may block for longer than a small part of the 1 ms tick, and none may allocate
+/// [`crate::realtime::run`] calls [`cameras`](Self::cameras) once before tick 0 and moves
+/// what it returns onto its render thread (see [`crate::render`]). Then, every tick k: for
+/// k > 0 [`apply`](Self::apply) (a fresh, checked command) or [`brake`](Self::brake) (or
+/// neither, to hold), then [`step`](Self::step); then [`measure`](Self::measure)`(k)`, and
+/// at camera ticks [`snapshot`](Self::snapshot), which copies what the cameras need of tick
+/// k's scene; the render thread renders and publishes the frames from that copy. None of
+/// these may block for longer than a small part of the 1 ms tick, and none may allocate
 /// after start-up.
 ///
 /// For a real arm: `apply` hands the torques to the drive bus for the coming cycle, `step`
-/// completes that bus cycle, `measure` reads the encoders, torque sensors and the spindle.
+/// completes that bus cycle, `measure` reads the encoders, torque sensors and the spindle,
+/// `snapshot` notes the pose the wrist camera had, and the [`CameraRenderer`] copies the
+/// cameras' latest images from their own drivers' buffers.
 pub trait RobotHardware {
+    /// The cameras, as the render thread drives them.
+    type Cameras: CameraRenderer;
+
     /// Each joint drive's torque limit, Nm (positive). Commands are clipped to these before
     /// [`apply`](Self::apply) sees them, and the state reports the clipping.
     fn torque_limits(&self) -> [f64; NUM_JOINTS];
@@ -43,15 +52,14 @@ pub trait RobotHardware {
     /// (e.g. a drive that saturated on its speed envelope); the loop adds its own.
     fn measure(&mut self, tick: u64) -> RobotState;
 
-    /// Renders `camera` as it sees the scene now into `frame` (no allocation), stamped with
-    /// the tick of the last [`measure`](Self::measure).
-    fn render(&mut self, camera: CameraId, frame: &mut DepthFrame);
+    /// The cameras for this episode, which the loop moves onto its render thread. Called
+    /// once, before tick 0 (it may allocate); an error ends the episode before it starts.
+    fn cameras(&mut self) -> Result<Self::Cameras, BodyError>;
 
-    /// Both frames of a camera tick went out: the place for anything published with them
-    /// (the simulator's ground truth).
-    fn frames_sent(&mut self) -> Result<(), BodyError> {
-        Ok(())
-    }
+    /// At camera ticks, right after [`measure`](Self::measure): writes into `scene` what the
+    /// cameras need to show the scene as it is now (every field: the buffer holds an older
+    /// scene). On the 1 kHz thread: copies only, no allocation, no lock.
+    fn snapshot(&mut self, scene: &mut <Self::Cameras as CameraRenderer>::Scene);
 
     /// Adds this robot side's own counters to the process report at the end of the episode.
     fn report(&self, report: &mut ProcessReport) {

@@ -3,7 +3,9 @@
 //! way, so that the controller, perception and the planner cannot tell them apart.
 //!
 //! An implementation provides a [`RobotHardware`]: apply a command, brake, step one tick,
-//! measure, render the cameras. [`realtime::run`] does the rest, as the contract
+//! measure, snapshot what the cameras need at a camera tick; and its cameras as a
+//! [`CameraRenderer`], which renders those snapshots on a thread of its own ([`render`]).
+//! [`realtime::run`] does the rest, as the contract
 //! (`docs/robot_side_contract.md`) asks: it paces 1 kHz absolute deadlines ([`Pacer`]),
 //! applies only the command of the tick it names and only if it came before the deadline,
 //! refuses non-finite commands and saturates torques above the drive limits
@@ -22,6 +24,7 @@ pub mod hardware;
 pub mod pacer;
 pub mod ports;
 pub mod realtime;
+pub mod render;
 
 pub use command_check::{Checked, Refusal};
 pub use command_watch::{Action, BRAKE_AFTER_MISSES, CommandWatch};
@@ -29,4 +32,5 @@ pub use episode::{EpisodeArgs, EpisodeConfig, KNOWN_PEERS};
 pub use fault::{Faults, InjectedFault};
 pub use hardware::RobotHardware;
 pub use pacer::Pacer;
-pub use ports::RobotSidePorts;
+pub use ports::{CameraPorts, RobotSidePorts};
+pub use render::{CameraRenderer, RenderError, RenderThread};

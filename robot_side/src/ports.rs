@@ -1,11 +1,15 @@
 //! The robot side's ports on the bus, the wait for peers before tick 0, and the end of the
 //! episode on `sim/control`.
+//!
+//! The camera ports are apart ([`CameraPorts`]) because in real time they belong to the
+//! render thread, which opens them on a node of its own: an iceoryx2 port of the `ipc`
+//! service cannot move between threads.
 
 use std::time::{Duration, Instant};
 
 use services::lockstep::{LockstepError, ReadinessCheck, wait_until_ready};
 use services::process::BodyError;
-use services::{OpenError, Participant, Receiver, Sender, ShutdownFlag, topics};
+use services::{OpenError, Participant, Receiver, SendError, Sender, ShutdownFlag, topics};
 use shared_types::{
     CameraId, DepthFrame, Header, JointCommand, PredicateBelief, PrimitiveGoal, RobotState,
     SimControl, SimControlKind, TaskSpec,
@@ -20,9 +24,6 @@ pub struct RobotSidePorts {
     /// `robot/command`, the controller's answers: only the one naming the tick counts,
     /// only if it came before the deadline.
     pub cmd_rx: Receiver<JointCommand>,
-    /// `camera/wrist` and `camera/global`, at camera ticks (history 1, so a subscriber that
-    /// connects late still gets the last frame), in [`CameraId`] order.
-    pub camera_tx: [Sender<DepthFrame>; 2],
     /// `perception/belief`: awaited in lock-step, only counted in real time (a robot side
     /// on its own clock never waits for perception).
     pub belief_rx: Receiver<PredicateBelief>,
@@ -41,10 +42,6 @@ impl RobotSidePorts {
         Ok(Self {
             state_tx: p.sender(&topics::ROBOT_STATE)?,
             cmd_rx: p.receiver(&topics::ROBOT_COMMAND)?,
-            camera_tx: [
-                p.sender(&topics::CAMERA_WRIST)?,
-                p.sender(&topics::CAMERA_GLOBAL)?,
-            ],
             belief_rx: p.receiver(&topics::BELIEF)?,
             control_tx: p.sender(&topics::SIM_CONTROL)?,
             task_tx: p.sender(&topics::TASK)?,
@@ -53,10 +50,13 @@ impl RobotSidePorts {
     }
 
     /// Waits (bounded by `cfg.startup_timeout`) until every peer of `cfg.peers` has opened
-    /// its ports, so nothing of tick 0 is lost.
+    /// its ports, so nothing of tick 0 is lost: those on these ports and, given `cameras`,
+    /// perception's subscription to the wrist camera. Without `cameras` the camera ports'
+    /// owner waits for that itself ([`CameraPorts::wait_for_peers`]).
     pub fn wait_for_peers(
         &self,
         cfg: &EpisodeConfig,
+        cameras: Option<&CameraPorts>,
         stop: &ShutdownFlag,
     ) -> Result<(), LockstepError> {
         let wants = |peer: &str| cfg.peers.contains(&peer);
@@ -65,11 +65,10 @@ impl RobotSidePorts {
             checks.push(ReadinessCheck::subscribed("rt_controller", &self.state_tx));
             checks.push(ReadinessCheck::publishing("rt_controller", &self.cmd_rx));
         }
+        if let Some(cameras) = cameras {
+            checks.extend(cameras.readiness(cfg));
+        }
         if wants("perception") {
-            checks.push(ReadinessCheck::subscribed(
-                "perception",
-                &self.camera_tx[CameraId::Wrist as usize],
-            ));
             checks.push(ReadinessCheck::publishing("perception", &self.belief_rx));
         }
         if wants("planner") {
@@ -104,6 +103,54 @@ impl RobotSidePorts {
             Err(e) => tracing::warn!("cannot announce the end of the episode: {e}"),
         }
         end
+    }
+}
+
+/// The camera ports of a robot side: `camera/wrist` and `camera/global`.
+pub struct CameraPorts {
+    /// `camera/wrist` and `camera/global`, at camera ticks (history 1, so a subscriber that
+    /// connects late still gets the last frame), in [`CameraId`] order.
+    pub camera_tx: [Sender<DepthFrame>; 2],
+}
+
+impl CameraPorts {
+    /// Opens both camera ports on `p`.
+    pub fn open(p: &Participant) -> Result<Self, OpenError> {
+        Ok(Self {
+            camera_tx: [
+                p.sender(&topics::CAMERA_WRIST)?,
+                p.sender(&topics::CAMERA_GLOBAL)?,
+            ],
+        })
+    }
+
+    /// What the start waits for on these ports: perception subscribed to the wrist camera,
+    /// when it is a peer of `cfg`.
+    pub fn readiness(&self, cfg: &EpisodeConfig) -> Vec<ReadinessCheck<'_>> {
+        if cfg.peers.contains(&"perception") {
+            vec![ReadinessCheck::subscribed(
+                "perception",
+                &self.camera_tx[CameraId::Wrist as usize],
+            )]
+        } else {
+            Vec::new()
+        }
+    }
+
+    /// Waits (bounded by `cfg.startup_timeout`) for what [`CameraPorts::readiness`] names.
+    pub fn wait_for_peers(
+        &self,
+        cfg: &EpisodeConfig,
+        stop: &ShutdownFlag,
+    ) -> Result<(), LockstepError> {
+        wait_until_ready(&self.readiness(cfg), cfg.startup_timeout, stop)
+    }
+
+    /// Publishes a frame pair (wrist, then global). Allocation-free.
+    pub fn send(&mut self, wrist: &DepthFrame, global: &DepthFrame) -> Result<(), SendError> {
+        let [wrist_tx, global_tx] = &mut self.camera_tx;
+        wrist_tx.send(wrist)?;
+        global_tx.send(global)
     }
 }
 

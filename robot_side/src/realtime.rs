@@ -7,9 +7,17 @@
 //! late, or refused) the last one is held and the miss counted, and after
 //! [`BRAKE_AFTER_MISSES`] consecutive misses the hardware brakes until the end (see
 //! [`CommandWatch`]). Then the hardware steps 1 ms and `RobotState{k}` goes out with the
-//! status bits of what happened, and at camera ticks both depth frames. Beliefs are drained
-//! and counted but never awaited. The controller cannot tell this from lock-step: it answers
-//! each state as it arrives.
+//! status bits of what happened; at camera ticks the hardware's snapshot of the scene is
+//! handed to the render thread, which renders and publishes both depth frames, stamped k,
+//! while the loop goes on ([`crate::render`]). Beliefs are drained and counted but never
+//! awaited. The controller cannot tell this from lock-step: it answers each state as it
+//! arrives.
+//!
+//! Besides `overruns` (wake-ups more than a tick late) the report counts
+//! `camera_tick_overruns`, the overruns of the wake-up right after a camera tick (the ones
+//! rendering on this thread used to cause), `camera_ticks` (snapshots handed over),
+//! `frames` (pairs the render thread published) and `dropped_frames` (snapshots overwritten
+//! before the render thread took them).
 //!
 //! [`command_check`]: crate::command_check
 
@@ -18,7 +26,7 @@ use std::time::Duration;
 use services::LatencyHistogram;
 use services::clock::monotonic_ns;
 use services::process::{BodyError, ProcessContext};
-use shared_types::{CameraId, JointCommand, SimControlKind, robot_status};
+use shared_types::{JointCommand, SimControlKind, robot_status};
 
 use crate::command_check::{Checked, check};
 use crate::command_watch::{Action, BRAKE_AFTER_MISSES, CommandWatch};
@@ -26,21 +34,28 @@ use crate::episode::EpisodeConfig;
 use crate::fault::{Faults, InjectedFault};
 use crate::hardware::RobotHardware;
 use crate::pacer::Pacer;
-use crate::ports::{RobotSidePorts, frame_buffers};
+use crate::ports::RobotSidePorts;
+use crate::render::{CameraRenderer as _, RenderThread};
 
 /// The length of a tick, ns.
 pub const TICK_NS: u64 = 1_000_000;
+
+/// How much longer than the peers the render thread may take to be ready: it waits for
+/// perception with the same bound, started a moment earlier.
+const RENDER_READY_SLACK: Duration = Duration::from_secs(1);
 
 /// What the loop counted besides the [`CommandWatch`].
 #[derive(Debug, Default)]
 struct Counts {
     ticks: u64,
-    frames: u64,
+    camera_ticks: u64,
+    dropped_frames: u64,
     beliefs: u64,
     late_commands: u64,
     refused_commands: u64,
     saturated_commands: u64,
     overruns: u64,
+    camera_tick_overruns: u64,
 }
 
 /// The command window of one tick: what arrived for it, and what became of it.
@@ -112,9 +127,21 @@ pub fn run<H: RobotHardware>(
     hw: &mut H,
 ) -> Result<(), BodyError> {
     let mut ports = RobotSidePorts::open(&ctx.participant)?;
-    if !faults.has(InjectedFault::StartEarly) {
-        ports.wait_for_peers(cfg, &ctx.stop)?;
+    let wait = !faults.has(InjectedFault::StartEarly);
+    // The render thread opens the camera ports on a node of its own and waits for
+    // perception's subscription there, while this thread waits for the rest.
+    let mut render = RenderThread::start(
+        hw.cameras()?,
+        ctx.participant.instance(),
+        &format!("{}-cameras", ctx.participant.process()),
+        cfg,
+        wait,
+        &ctx.stop,
+    )?;
+    if wait {
+        ports.wait_for_peers(cfg, None, &ctx.stop)?;
     }
+    render.wait_ready(cfg.startup_timeout + RENDER_READY_SLACK)?;
     if let Some(task) = hw.task_spec() {
         ports.task_tx.send(&task)?;
     }
@@ -123,7 +150,6 @@ pub fn run<H: RobotHardware>(
         peers = ?cfg.peers,
         "peers ready, starting real-time at 1 kHz (brakes after {BRAKE_AFTER_MISSES} missed ticks)"
     );
-    let (mut wrist_frame, mut global_frame) = frame_buffers()?;
     let limits = hw.torque_limits();
     let mut lateness = LatencyHistogram::new("robot clock lateness");
     let mut answer = LatencyHistogram::new("state->command");
@@ -141,6 +167,12 @@ pub fn run<H: RobotHardware>(
             lateness.record_ns(late);
             if late > TICK_NS {
                 n.overruns += 1;
+                if k > 0 && (k - 1) % cfg.camera_period_ticks == 0 {
+                    n.camera_tick_overruns += 1;
+                }
+            }
+            if let Some(e) = render.failure() {
+                return Err(e.into());
             }
             if ctx.stop.is_requested() {
                 stopped = true;
@@ -199,13 +231,10 @@ pub fn run<H: RobotHardware>(
             sent_at = monotonic_ns();
             ports.state_tx.send(&state)?;
             if k % cfg.camera_period_ticks == 0 {
-                hw.render(CameraId::Wrist, &mut wrist_frame);
-                hw.render(CameraId::Global, &mut global_frame);
-                let [wrist_tx, global_tx] = &mut ports.camera_tx;
-                wrist_tx.send(&wrist_frame)?;
-                global_tx.send(&global_frame)?;
-                hw.frames_sent()?;
-                n.frames += 1;
+                if render.hand_over(k, |scene| hw.snapshot(scene)) {
+                    n.dropped_frames += 1;
+                }
+                n.camera_ticks += 1;
             }
             while ports.belief_rx.try_recv_with(|_| ())?.is_some() {
                 n.beliefs += 1;
@@ -214,6 +243,12 @@ pub fn run<H: RobotHardware>(
         Ok(())
     })();
 
+    // The last frames go out before the end is announced.
+    let rendered = render.finish(cfg.peer_timeout);
+    let result = match (result, rendered.error) {
+        (Ok(()), Some(e)) => Err(e.into()),
+        (result, _) => result,
+    };
     if let Some(tick) = watch.braked_at() {
         tracing::warn!(
             "braked at tick {tick} after {BRAKE_AFTER_MISSES} consecutive missed commands"
@@ -227,7 +262,8 @@ pub fn run<H: RobotHardware>(
     ports.announce_end(cfg, n.ticks, kind);
     let r = &mut ctx.report;
     r.count("ticks", n.ticks);
-    r.count("frames", n.frames);
+    r.count("camera_ticks", n.camera_ticks);
+    r.count("dropped_frames", n.dropped_frames);
     r.count("realtime", 1);
     r.count("deadline_misses", watch.total_misses());
     r.count("held_commands", watch.holds());
@@ -240,8 +276,15 @@ pub fn run<H: RobotHardware>(
         r.count("braked_at_tick", tick);
     }
     r.count("overruns", n.overruns);
+    r.count("camera_tick_overruns", n.camera_tick_overruns);
     r.count("beliefs", n.beliefs);
     r.latency = vec![lateness.summary(), answer.summary()];
+    if let Some(stats) = &rendered.stats {
+        stats.report(r);
+    }
+    if let Some(cameras) = &rendered.renderer {
+        cameras.report(r);
+    }
     hw.report(r);
     result
 }

@@ -121,6 +121,41 @@ impl RtArgs {
     }
 }
 
+/// Puts the calling thread under normal scheduling (SCHED_OTHER) and, with `cpus`, pins it
+/// there; returns one line per setting saying what was granted, each starting with `who`.
+///
+/// For a helper thread of a real-time process: a thread starts with its creator's scheduling
+/// policy and CPUs, so one spawned by a SCHED_FIFO thread would compete with it at the same
+/// priority. Leaving SCHED_FIFO needs no privilege; where the kernel refuses anyway, the line
+/// says so and the thread carries on as it is.
+pub fn normal_thread(who: &str, cpus: Option<&CpuList>) -> Vec<String> {
+    let mut granted = Vec::new();
+    let param = libc::sched_param { sched_priority: 0 };
+    // SAFETY: `param` is a valid sched_param; pid 0 is the calling thread.
+    granted.push(
+        if unsafe { libc::sched_setscheduler(0, libc::SCHED_OTHER, &param) } == 0 {
+            format!("{who}: normal scheduling (SCHED_OTHER)")
+        } else {
+            warn(format!(
+                "{who}: SCHED_OTHER refused ({}); keeping the creator's scheduling",
+                std::io::Error::last_os_error()
+            ))
+        },
+    );
+    if let Some(cpus) = cpus {
+        granted.push(match set_affinity(&cpus.0) {
+            Ok(()) => format!("{who}: affinity: CPUs {cpus}"),
+            Err(e) => warn(format!(
+                "{who}: affinity to CPUs {cpus} refused ({e}); keeping the creator's CPUs"
+            )),
+        });
+    }
+    for line in granted.iter().filter(|l| !l.starts_with("warning")) {
+        tracing::info!("{line}");
+    }
+    granted
+}
+
 fn warn(line: String) -> String {
     tracing::warn!("{line}");
     format!("warning: {line}")

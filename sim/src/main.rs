@@ -320,6 +320,7 @@ fn run_replay(cli: &RunArgs, path: &std::path::Path) -> ExitCode {
         peer_timeout: cli.common.peer_timeout(),
         startup_timeout: std::time::Duration::from_millis(cli.episode.startup_timeout_ms),
         planner_timeout: std::time::Duration::from_millis(cli.episode.planner_timeout_ms),
+        render_cpus: None,
     };
     services::process::run_as("sim", services::ROBOT_SIDE_NODE, &cli.common, |ctx| {
         tracing::info!(recording = %path.display(), seed = cfg.seed, "replay");

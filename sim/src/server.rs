@@ -20,7 +20,7 @@ use std::time::{Duration, Instant};
 
 use recording::{BusTap, RecordWriter, RecordedTopic, frame_bytes, message_bytes};
 use robot_side::EpisodeConfig;
-use robot_side::ports::{RobotSidePorts, frame_buffers};
+use robot_side::ports::{CameraPorts, RobotSidePorts, frame_buffers};
 use services::clock::{monotonic_ns, since_ns};
 use services::lockstep::{LockstepError, await_tick};
 use services::metrics::StreamHash;
@@ -36,8 +36,10 @@ use crate::world::World;
 
 /// The simulator's ports on the bus: the robot side's, and what only a simulator has.
 pub struct SimPorts {
-    /// Every port a robot side has.
+    /// Every port a robot side has but the cameras.
     pub robot: RobotSidePorts,
+    /// `camera/wrist` and `camera/global`: lock-step renders on its one thread.
+    pub cameras: CameraPorts,
     /// `truth/state`, ground truth at camera ticks (evaluation only).
     pub truth_tx: Sender<GroundTruthSample>,
     /// `primitive/result`, the controller's results (the lock-step barrier's trigger).
@@ -58,6 +60,7 @@ impl SimPorts {
         let p = &ctx.participant;
         Ok(Self {
             robot: RobotSidePorts::open(p)?,
+            cameras: CameraPorts::open(p)?,
             truth_tx: p.sender(&topics::TRUTH_STATE)?,
             result_rx: p.receiver(&topics::PRIMITIVE_RESULT)?,
             feedback_rx: p.receiver(&topics::PRIMITIVE_FEEDBACK)?,
@@ -157,7 +160,9 @@ pub fn run_lockstep<P: Plant, T: BusTap>(
     tap: &mut T,
 ) -> Result<(), BodyError> {
     let mut ports = SimPorts::open(ctx)?;
-    ports.robot.wait_for_peers(cfg, &ctx.stop)?;
+    ports
+        .robot
+        .wait_for_peers(cfg, Some(&ports.cameras), &ctx.stop)?;
     tracing::info!(ticks = cfg.ticks, peers = ?cfg.peers, "peers ready, starting lock-step");
     let wants = |peer: &str| cfg.peers.contains(&peer);
     let SimPorts {
@@ -165,12 +170,14 @@ pub fn run_lockstep<P: Plant, T: BusTap>(
             RobotSidePorts {
                 state_tx,
                 cmd_rx,
-                camera_tx: [wrist_tx, global_tx],
                 belief_rx,
                 task_tx,
                 goal_rx,
                 ..
             },
+        cameras: CameraPorts {
+            camera_tx: [wrist_tx, global_tx],
+        },
         truth_tx,
         result_rx,
         feedback_rx,

@@ -38,9 +38,22 @@ fn a_realtime_run_completes_and_reports_its_clock() {
     // The robot side steps every tick whatever the peers do.
     assert_eq!(counter(&sim, "ticks"), 2_000);
     assert_eq!(counter(&sim, "realtime"), 1);
-    assert_eq!(counter(&sim, "frames"), 61);
+    // Every camera tick's scene went to the render thread, which published it or, when it
+    // was still busy with the one before, had it overwritten and counted.
+    assert_eq!(counter(&sim, "camera_ticks"), 61);
+    assert_eq!(
+        counter(&sim, "frames") + counter(&sim, "dropped_frames"),
+        61,
+        "{sim}"
+    );
     // Present whatever their values (a loaded machine may miss ticks, even brake).
-    for name in ["deadline_misses", "held_commands", "braked", "overruns"] {
+    for name in [
+        "deadline_misses",
+        "held_commands",
+        "braked",
+        "overruns",
+        "camera_tick_overruns",
+    ] {
         counter(&sim, name);
     }
     assert!(
@@ -127,7 +140,12 @@ fn the_whole_set_runs_against_the_model_driver_and_ends_with_a_verdict() {
     let driver = report(&reports, "robot_driver");
     assert_eq!(counter(&driver, "ticks"), 3_000);
     assert_eq!(counter(&driver, "realtime"), 1);
-    assert_eq!(counter(&driver, "frames"), 91);
+    assert_eq!(counter(&driver, "camera_ticks"), 91);
+    assert_eq!(
+        counter(&driver, "frames") + counter(&driver, "dropped_frames"),
+        91,
+        "{driver}"
+    );
     // The controller followed the driver's states, perception its frames, as with the sim.
     assert!(counter(&report(&reports, "rt_controller"), "ticks") > 0);
     assert!(counter(&report(&reports, "perception"), "wrist_frames") > 0);

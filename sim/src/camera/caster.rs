@@ -125,7 +125,7 @@ const TILE: u32 = 8;
 const TILE_MAX: usize = 96;
 
 /// The ray caster with its reusable candidate buffer.
-#[derive(Debug, Default)]
+#[derive(Debug, Default, Clone)]
 pub struct RayCaster {
     candidates: Vec<Candidate>,
 }

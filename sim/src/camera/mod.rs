@@ -19,16 +19,19 @@
 //! Files: `spec` (the scenario's camera table and its intrinsics), `pinhole` (a camera's
 //! per-pixel rays and frustum), `intersect` (ray-shape intersections in a shape's frame),
 //! `caster` (culling, tiles and the per-pixel nearest hit), `backdrop` (the cached depth of
-//! what never moves).
+//! what never moves), `rig` (the world's two cameras with their mounts and noise, what the
+//! world and the real-time render thread render through).
 
 mod backdrop;
 mod caster;
 mod intersect;
 mod pinhole;
+mod rig;
 mod spec;
 
 pub use backdrop::Backdrop;
 pub use caster::{RayCaster, collider_pose};
 pub use intersect::cast_local;
 pub use pinhole::DepthCamera;
+pub use rig::CameraRig;
 pub use spec::CameraSpec;

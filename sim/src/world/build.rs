@@ -14,7 +14,7 @@ use shared_types::{CameraId, NUM_JOINTS, RobotState};
 use super::{DT, World};
 use crate::arm::{Arm, ArmBuildError};
 use crate::bolt::Bolt;
-use crate::camera::{DepthCamera, RayCaster};
+use crate::camera::{CameraRig, DepthCamera, RayCaster};
 use crate::nutrunner::Spindle;
 use crate::nutrunner::ToolGeometry as _;
 use crate::obstacles;
@@ -265,6 +265,7 @@ impl World {
                 false
             });
 
+        let tool_body = arm.tool_body();
         let mut world = Self {
             phys,
             scenario: scenario.clone(),
@@ -278,14 +279,19 @@ impl World {
             tool_colliders: [housing, socket],
             obstacles: obstacle_bodies,
             obstacles_on_head,
-            wrist: DepthCamera::new(CameraId::Wrist, wspec),
-            global,
-            wrist_mount,
-            global_pose,
-            global_backdrop,
-            caster,
-            rng_wrist: Rng::new(seed, Stream::WristNoise),
-            rng_global: Rng::new(seed, Stream::GlobalNoise),
+            cameras: CameraRig {
+                wrist: DepthCamera::new(CameraId::Wrist, wspec),
+                global,
+                wrist_mount,
+                global_pose,
+                global_backdrop,
+                caster,
+                rng_wrist: Rng::new(seed, Stream::WristNoise),
+                rng_global: Rng::new(seed, Stream::GlobalNoise),
+                noise: scenario.noise,
+                tool_body,
+                arm_id: model.id,
+            },
             rng_sensor: Rng::new(seed, Stream::SensorNoise),
             coarse_target: draw.coarse_target,
             coarse_bolts: draw.coarse_bolts.clone(),

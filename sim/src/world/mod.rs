@@ -30,7 +30,7 @@ use shared_types::{NUM_JOINTS, Pose as WirePose, RobotState, TaskSpec};
 
 use crate::arm::Arm;
 use crate::bolt::Bolt;
-use crate::camera::{Backdrop, DepthCamera, RayCaster};
+use crate::camera::CameraRig;
 use crate::nutrunner::ToolGeometry as _;
 use crate::nutrunner::{NutrunnerSpec, Spindle};
 use crate::obstacles::ObstacleKind;
@@ -64,17 +64,8 @@ pub struct World {
     obstacles: Vec<(ObstacleKind, RigidBodyHandle)>,
     /// Which obstacles were placed on a bolt head (they settle in the first steps).
     obstacles_on_head: Vec<bool>,
-    wrist: DepthCamera,
-    global: DepthCamera,
-    /// Wrist optical frame in the last link's frame.
-    wrist_mount: DPose3,
-    global_pose: DPose3,
-    /// What the global camera sees of the fixed colliders (floor, pack, arm base): it never
-    /// moves, so only the moving colliders are cast at each render.
-    global_backdrop: Backdrop,
-    caster: RayCaster,
-    rng_wrist: Rng,
-    rng_global: Rng,
+    /// Both cameras, their mounts and noise.
+    cameras: CameraRig,
     rng_sensor: Rng,
     coarse_target: DVec3,
     coarse_bolts: Vec<DVec3>,
@@ -191,6 +182,12 @@ impl World {
     /// The physics world, read-only (evaluation and tests).
     pub fn physics(&self) -> &PhysicsWorld {
         &self.phys
+    }
+
+    /// The cameras as they are now (their noise streams included): what a copy renders
+    /// from off the world's thread.
+    pub fn camera_rig(&self) -> &CameraRig {
+        &self.cameras
     }
 
     /// The socket tip pose in the world (evaluation and tests).

@@ -1,7 +1,7 @@
 //! The sensors: what the robot measures after each step (joints, flange F/T, spindle, status
 //! bits, with the scenario's noise) and what the cameras see.
 
-use glamx::{DPose3, DVec3};
+use glamx::DVec3;
 use rapier3d::prelude::*;
 use shared_types::{CameraId, DepthFrame, RobotState, robot_status};
 
@@ -126,39 +126,12 @@ impl World {
     /// Renders `camera` as it sees the world now into `frame` (no allocation), with the
     /// scenario's noise. Frame tick is the world's tick.
     pub fn render(&mut self, camera: CameraId, frame: &mut DepthFrame) {
-        frame.arm = self.arm_id;
-        let (cam, rng) = match camera {
-            CameraId::Wrist => {
-                let link = self
-                    .phys
-                    .bodies
-                    .get(self.arm.tool_body())
-                    .map_or(DPose3::IDENTITY, |rb| DPose3::from(*rb.position()));
-                self.caster.render(
-                    &self.wrist,
-                    link * self.wrist_mount,
-                    &self.phys.colliders,
-                    &self.phys.bodies,
-                    |_| false,
-                    frame,
-                );
-                (&self.wrist, &mut self.rng_wrist)
-            }
-            CameraId::Global => {
-                self.caster.render_over(
-                    &self.global,
-                    self.global_pose,
-                    &self.phys.colliders,
-                    &self.phys.bodies,
-                    |_| false,
-                    &self.global_backdrop,
-                    frame,
-                );
-                (&self.global, &mut self.rng_global)
-            }
-        };
-        frame.header.tick = self.tick;
-        let n = (cam.spec.width * cam.spec.height) as usize;
-        self.scenario.noise.apply_depth(&mut frame.depth[..n], rng);
+        self.cameras.render(
+            camera,
+            &self.phys.colliders,
+            &self.phys.bodies,
+            self.tick,
+            frame,
+        );
     }
 }
