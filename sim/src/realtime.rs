@@ -128,10 +128,20 @@ impl CameraRenderer for SimCameras {
 }
 
 /// The world as the real-time loop drives it.
-struct RealtimeWorld<'a> {
+pub struct RealtimeWorld<'a> {
     world: &'a mut World,
     /// The bodies the snapshots carry, in the cameras' order.
     moving: Vec<RigidBodyHandle>,
+}
+
+impl<'a> RealtimeWorld<'a> {
+    /// `world` behind the robot side's hardware trait.
+    pub fn new(world: &'a mut World) -> Self {
+        Self {
+            world,
+            moving: Vec::new(),
+        }
+    }
 }
 
 impl RobotHardware for RealtimeWorld<'_> {
@@ -183,10 +193,7 @@ pub fn run_episode(
     cfg: &EpisodeConfig,
     world: &mut World,
 ) -> Result<(), BodyError> {
-    let mut hw = RealtimeWorld {
-        world,
-        moving: Vec::new(),
-    };
+    let mut hw = RealtimeWorld::new(world);
     robot_side::realtime::run(ctx, cfg, Faults::NONE, &mut hw)
 }
 

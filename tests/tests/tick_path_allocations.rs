@@ -1,6 +1,9 @@
 //! The 1 kHz path allocates nothing of its own: a tick's worth of bus traffic and the
 //! controller's tick (robot model, primitive runner with a goal starting part-way, control
-//! law, safety layer), repeated 10,000 times, under a counting allocator.
+//! law, safety layer), repeated 10,000 times, under a counting allocator; and what a camera
+//! tick adds to the robot side's real-time loop, the snapshot of the scene (the simulator's
+//! and the model driver's) handed to the render thread, which renders on a thread of its own
+//! (allocations are counted per thread).
 //!
 //! iceoryx2 0.10 itself makes exactly one small heap allocation per loaned sample (an `Rc`
 //! around the sample's shared state, in `SampleMutUninit::new`); there is no public API that
@@ -14,8 +17,9 @@ use std::time::Duration;
 
 use iceoryx2::prelude::*;
 use robot_model::RobotModel;
+use robot_side::{EpisodeConfig, RenderThread, RobotHardware};
 use rt_controller::controller::Controller;
-use services::{Instance, LatencyHistogram, Participant, topics};
+use services::{Instance, LatencyHistogram, Participant, ShutdownFlag, topics};
 use shared_types::primitive_params::ApproachParams;
 use shared_types::{Header, NUM_JOINTS, Pose, PrimitiveGoal, PrimitiveKind, RobotState};
 use system_tests::unique_instance;
@@ -168,5 +172,62 @@ fn ten_thousand_ticks_of_send_receive_and_control_allocate_nothing_of_their_own(
         controller.runner().running().map(|(_, id)| id),
         Some(1),
         "the goal was not running"
+    );
+}
+
+/// Measures, snapshots and hands over 2,000 camera ticks of `hw` (most are dropped: the
+/// render thread takes far longer than this loop) and returns the allocations made on this
+/// thread meanwhile.
+#[allow(clippy::unwrap_used)] // a helper of tests: a failed unwrap is a failed test
+fn camera_ticks_allocations<H: RobotHardware>(hw: &mut H, test: &str) -> u64 {
+    let instance = Instance::new(&unique_instance(test)).unwrap();
+    let cfg = EpisodeConfig {
+        ticks: 0,
+        camera_period_ticks: 1,
+        seed: 0,
+        peers: Vec::new(),
+        peer_timeout: Duration::from_secs(2),
+        planner_timeout: Duration::from_secs(2),
+        startup_timeout: Duration::from_secs(10),
+        render_cpus: None,
+    };
+    let cameras = hw.cameras().unwrap();
+    let stop = ShutdownFlag::never();
+    let mut render =
+        RenderThread::start(cameras, &instance, "robot-cameras", &cfg, false, &stop).unwrap();
+    render.wait_ready(Duration::from_secs(10)).unwrap();
+    let mut tick_once = |k: u64| {
+        let state = hw.measure(k);
+        assert_eq!(state.header.tick, k);
+        render.hand_over(k, |scene| hw.snapshot(scene));
+        assert!(render.failure().is_none());
+    };
+    // Warm up, as the loop's first camera ticks do.
+    (0..10).for_each(&mut tick_once);
+    let allocated = allocations_during(|| (10..2_010).for_each(&mut tick_once));
+    let outcome = render.finish(Duration::from_secs(30));
+    assert_eq!(outcome.error, None);
+    assert!(
+        outcome.stats.is_some_and(|s| s.frames > 0),
+        "no frame rendered"
+    );
+    allocated
+}
+
+#[test]
+fn the_simulators_camera_tick_hand_over_allocates_nothing() {
+    let scenario = sim::Scenario::load("obstacle").unwrap();
+    let mut world = sim::World::from_scenario(&scenario, 0).unwrap();
+    let mut hw = sim::realtime::RealtimeWorld::new(&mut world);
+    assert_eq!(camera_ticks_allocations(&mut hw, "alloc-sim-cams"), 0);
+}
+
+#[test]
+fn the_model_drivers_camera_tick_hand_over_allocates_nothing() {
+    let mut driver =
+        robot_driver::ModelDriver::new(robot_driver::Cell::builtin().unwrap()).unwrap();
+    assert_eq!(
+        camera_ticks_allocations(&mut driver, "alloc-driver-cams"),
+        0
     );
 }
