@@ -22,7 +22,7 @@ impl ShippedLaunch {
 pub const DEFAULT: &str = "sim";
 
 /// Every shipped launch file, the default first.
-pub const SHIPPED: [ShippedLaunch; 4] = [
+pub const SHIPPED: [ShippedLaunch; 5] = [
     ShippedLaunch {
         name: "sim",
         text: include_str!("../../launch/sim.toml"),
@@ -34,6 +34,10 @@ pub const SHIPPED: [ShippedLaunch; 4] = [
     ShippedLaunch {
         name: "sim-realtime",
         text: include_str!("../../launch/sim-realtime.toml"),
+    },
+    ShippedLaunch {
+        name: "sim-realtime-rt",
+        text: include_str!("../../launch/sim-realtime-rt.toml"),
     },
     ShippedLaunch {
         name: "driver-realtime",
