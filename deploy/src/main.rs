@@ -8,6 +8,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 use deploy::experiments::bench_ipc::{self, BenchCmd};
 use deploy::experiments::replay::{self, ReplayArgs};
+use deploy::experiments::rt_check::{self, RtCheckArgs};
 use deploy::experiments::trials_command::{self, SeriesArgs, TrialsArgs};
 use deploy::launch::run_command::{self, RunArgs};
 
@@ -39,6 +40,11 @@ enum Cmd {
     /// and planner, and report whether they sent the recorded commands and decisions
     /// exactly (exit status 0) or where they first differ (exit status 1).
     Replay(ReplayArgs),
+    /// The robot side's 1 kHz wake-up lateness against cyclictest's on the same CPU at the
+    /// same priority, one after the other in the same minutes, with the loop's overruns
+    /// (those on camera ticks apart) and the frames its render thread dropped. Runs the set
+    /// of deploy/launch/sim-realtime-rt.toml by default (60 s; --duration-s for less).
+    RtCheck(RtCheckArgs),
     /// Check launch files without running them.
     Check {
         /// Launch files to check.
@@ -60,6 +66,7 @@ fn main() -> ExitCode {
         Cmd::Trials(args) => trials_command::trials(&args),
         Cmd::Figure6(args) => trials_command::figure6(&args),
         Cmd::Replay(args) => replay::command(&args),
+        Cmd::RtCheck(args) => rt_check::command(&args),
         Cmd::Check { files } => Ok(run_command::check(&files)),
         Cmd::Bench { bench } => bench_ipc::command(&bench),
     };

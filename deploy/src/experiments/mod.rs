@@ -1,12 +1,13 @@
 //! The experiments built on the launcher: the paper's Figure 6 (`disasm trials`, `disasm
 //! figure6`: many episodes per point, kept on disk as they finish, summed up in a report and
 //! charts), replaying a recorded episode (`disasm replay`), and the IPC benchmark
-//! (`disasm bench ipc`).
+//! (`disasm bench ipc`), and the real-time check against cyclictest (`disasm rt-check`).
 
 pub mod bench_ipc;
 pub mod figure6;
 pub mod plot;
 pub mod replay;
+pub mod rt_check;
 pub mod run_identity;
 pub mod trial_row;
 pub mod trials;
