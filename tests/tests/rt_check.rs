@@ -66,11 +66,12 @@ fn rt_check_prints_cyclictests_and_the_loops_lateness_with_its_counters() {
     let sim = line("sim (robot clock lateness)");
     assert!(sim.contains(" 2001 "), "{sim}");
     assert!(line("p99 ratio").contains("goal: at most 1.5"));
-    let counters = line("overruns:");
+    let overruns = line("overruns");
     assert!(
-        counters.contains("on camera ticks") && counters.contains("camera ticks 61"),
-        "{counters}"
+        overruns.contains("right after a camera tick") && overruns.ends_with("cyclictest's: 0"),
+        "{overruns}"
     );
+    assert!(line("camera ticks ").starts_with("camera ticks 61,"));
     assert!(line("cpu: ").len() > "cpu: ".len());
 }
 

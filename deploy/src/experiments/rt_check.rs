@@ -86,6 +86,16 @@ impl From<&LatencySummary> for Lateness {
     }
 }
 
+/// cyclictest's figures: its lateness, and how many wake-ups were more than a period late,
+/// what the robot side counts as `overruns`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Reference {
+    /// Percentiles.
+    pub lateness: Lateness,
+    /// Wake-ups later than 1000 us.
+    pub over_period: u64,
+}
+
 /// What the robot side's report says about its loop and its render thread.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct LoopFigures {
@@ -95,12 +105,13 @@ pub struct LoopFigures {
     pub lateness: Lateness,
     /// Wake-ups more than a tick late.
     pub overruns: u64,
-    /// Of those, the ones right after a camera tick.
-    pub camera_tick_overruns: u64,
+    /// Of those, the ones right after a camera tick (`None`: not reported, a robot side
+    /// that renders on its 1 kHz thread).
+    pub camera_tick_overruns: Option<u64>,
     /// Camera ticks (snapshots handed to the render thread).
-    pub camera_ticks: u64,
+    pub camera_ticks: Option<u64>,
     /// Snapshots the render thread never took (overwritten by the next one).
-    pub dropped_frames: u64,
+    pub dropped_frames: Option<u64>,
     /// Frame pairs published.
     pub frames: u64,
     /// Time to render a frame pair, if reported.
@@ -121,7 +132,7 @@ pub struct RtCheck {
     /// The cyclictest command line.
     pub cyclictest_command: String,
     /// cyclictest's wake-up lateness.
-    pub cyclictest: Lateness,
+    pub cyclictest: Reference,
     /// The set's run: `completed`, or how it failed.
     pub outcome: String,
     /// The robot side's loop.
@@ -225,7 +236,7 @@ pub fn command(args: &RtCheckArgs) -> Result<ExitCode> {
             .with_context(|| format!("writing {}", path.display()))?;
     }
     let check = RtCheck {
-        p99_ratio: figures.lateness.p99_us / reference.p99_us.max(1.0),
+        p99_ratio: figures.lateness.p99_us / reference.lateness.p99_us.max(1.0),
         machine,
         launch: launch.source.clone(),
         duration_s,
@@ -301,13 +312,14 @@ fn loop_figures(r: &ProcessReport) -> Result<LoopFigures> {
         )
     })?;
     let count = |k: &str| r.counters.get(k).copied().unwrap_or(0);
+    let reported = |k: &str| r.counters.get(k).copied();
     Ok(LoopFigures {
         process: r.process.clone(),
         lateness: lateness.into(),
         overruns: count("overruns"),
-        camera_tick_overruns: count("camera_tick_overruns"),
-        camera_ticks: count("camera_ticks"),
-        dropped_frames: count("dropped_frames"),
+        camera_tick_overruns: reported("camera_tick_overruns"),
+        camera_ticks: reported("camera_ticks"),
+        dropped_frames: reported("dropped_frames"),
         frames: count("frames"),
         render: hist("camera render").map(Lateness::from),
         realtime: r.realtime.clone(),
@@ -318,7 +330,7 @@ fn loop_figures(r: &ProcessReport) -> Result<LoopFigures> {
 /// latency (the first thread's column), then `# Total`, `# Max Latencies` and
 /// `# Histogram Overflows` (wake-ups beyond the last bucket, counted as that late for the
 /// percentiles; the maximum is cyclictest's own).
-pub fn parse_cyclictest(text: &str) -> Result<Lateness, String> {
+pub fn parse_cyclictest(text: &str) -> Result<Reference, String> {
     let mut buckets: Vec<(u64, u64)> = Vec::new();
     let mut overflows = 0u64;
     let mut max = None;
@@ -372,11 +384,20 @@ pub fn parse_cyclictest(text: &str) -> Result<Lateness, String> {
             .map(|(us, _)| *us as f64)
             .fold(0.0, f64::max),
     };
-    Ok(Lateness {
-        count: total,
-        p50_us: quantile(0.50),
-        p99_us: quantile(0.99),
-        max_us,
+    let over_period = buckets
+        .iter()
+        .filter(|(us, _)| *us > 1000)
+        .map(|(_, n)| n)
+        .sum::<u64>()
+        + overflows;
+    Ok(Reference {
+        lateness: Lateness {
+            count: total,
+            p50_us: quantile(0.50),
+            p99_us: quantile(0.99),
+            max_us,
+        },
+        over_period,
     })
 }
 
@@ -401,7 +422,7 @@ pub fn render(c: &RtCheck) -> String {
             name, l.count, l.p50_us, l.p99_us, l.max_us
         );
     };
-    row(&mut out, "cyclictest", &c.cyclictest);
+    row(&mut out, "cyclictest", &c.cyclictest.lateness);
     row(
         &mut out,
         &format!("{} (robot clock lateness)", f.process),
@@ -412,10 +433,30 @@ pub fn render(c: &RtCheck) -> String {
         "p99 ratio ({} / cyclictest): {:.2} (goal: at most {P99_GOAL_RATIO})",
         f.process, c.p99_ratio
     );
+    let shown = |v: Option<u64>| v.map_or_else(|| "n/a".to_owned(), |v| v.to_string());
+    // Overruns that struck ticks at random would fall on the ticks after camera ticks in
+    // the camera ticks' share.
+    let by_chance = match (f.camera_ticks, f.lateness.count) {
+        (Some(cam), n) if n > 0 => format!(
+            ", {:.0} if they fell at random",
+            f.overruns as f64 * cam as f64 / n as f64
+        ),
+        _ => String::new(),
+    };
     let _ = writeln!(
         out,
-        "overruns: {} ({} on camera ticks); camera ticks {}, frames published {}, dropped {}",
-        f.overruns, f.camera_tick_overruns, f.camera_ticks, f.frames, f.dropped_frames
+        "overruns (wake-ups over 1 ms late): {} ({} right after a camera tick{by_chance}); \
+         cyclictest's: {}",
+        f.overruns,
+        shown(f.camera_tick_overruns),
+        c.cyclictest.over_period
+    );
+    let _ = writeln!(
+        out,
+        "camera ticks {}, frame pairs published {}, dropped {}",
+        shown(f.camera_ticks),
+        f.frames,
+        shown(f.dropped_frames)
     );
     if let Some(r) = &f.render {
         let _ = writeln!(
@@ -455,7 +496,10 @@ mod tests {
 
     #[test]
     fn cyclictest_histograms_give_percentiles_and_its_maximum() {
-        let l = parse_cyclictest(OUTPUT).unwrap();
+        let r = parse_cyclictest(OUTPUT).unwrap();
+        // The 3 overflows (beyond 20 ms); the 900 us ones are within a period.
+        assert_eq!(r.over_period, 3);
+        let l = r.lateness;
         assert_eq!(l.count, 3000);
         assert_eq!(l.p50_us, 30.0);
         // Rank 2970 falls in the 100 us bucket (ranks 2968-2987).
@@ -467,8 +511,12 @@ mod tests {
     #[test]
     fn overflows_count_as_the_histogram_end() {
         let text = "000010 000001\n# Histogram Overflows: 00099\n";
-        let l = parse_cyclictest(text).unwrap();
-        assert_eq!((l.count, l.p50_us), (100, HISTOGRAM_US as f64));
+        let r = parse_cyclictest(text).unwrap();
+        assert_eq!(
+            (r.lateness.count, r.lateness.p50_us),
+            (100, HISTOGRAM_US as f64)
+        );
+        assert_eq!(r.over_period, 99);
     }
 
     #[test]
