@@ -2,6 +2,8 @@
 
 use std::time::Duration;
 
+use services::realtime::CpuList;
+
 /// The peers a robot side can wait for before tick 0.
 pub const KNOWN_PEERS: [&str; 3] = ["rt_controller", "perception", "planner"];
 
@@ -34,6 +36,8 @@ pub struct EpisodeConfig {
     pub fail_at_tick: Option<u64>,
     /// A fault to act out on purpose (`--inject`: a NaN state, cameras that stop).
     pub inject: Option<services::inject::Injection>,
+    /// CPUs of the real-time loop's render thread (`None`: those of the process).
+    pub render_cpus: Option<CpuList>,
 }
 
 /// The episode flags every robot side takes.
@@ -61,6 +65,10 @@ pub struct EpisodeArgs {
     /// campaigns.
     #[arg(long, hide = true)]
     pub fail_at_tick: Option<u64>,
+    /// Pin the render thread of the real-time mode to these CPUs, e.g. `0` (default: the
+    /// process's CPUs). It always runs under normal scheduling, below the 1 kHz thread.
+    #[arg(long)]
+    pub render_cpus: Option<CpuList>,
 }
 
 impl EpisodeArgs {
@@ -104,6 +112,7 @@ impl EpisodeArgs {
             planner_timeout: Duration::from_millis(self.planner_timeout_ms),
             fail_at_tick: self.fail_at_tick,
             inject: None,
+            render_cpus: self.render_cpus.clone(),
         })
     }
 }
@@ -119,6 +128,7 @@ mod tests {
             startup_timeout_ms: 500,
             planner_timeout_ms: 30_000,
             fail_at_tick: None,
+            render_cpus: None,
         }
     }
 
