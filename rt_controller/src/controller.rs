@@ -1,18 +1,21 @@
 //! One tick of the controller, whatever drives it: the robot model, the primitive runner and
 //! the safety layer, from a measured state (and any new goal) to the joint command.
 //!
+//! What the spindle may do ([`SpindleDuty`]) is decided here, from the kind of the goal the
+//! runner is stepping, and handed to the safety layer: a primitive only asks.
+//!
 //! The process loop ([`crate::control_loop`]) calls it once per `RobotState` from the bus;
 //! the in-process tests call it once per simulator step. Allocation-free.
 
 use nalgebra::Isometry3;
 use shared_types::{
-    JointCommand, NUM_JOINTS, PredicateBelief, PrimitiveFeedback, PrimitiveGoal, PrimitiveOutcome,
-    PrimitiveResult, RobotState,
+    JointCommand, NUM_JOINTS, PredicateBelief, PrimitiveFeedback, PrimitiveGoal, PrimitiveKind,
+    PrimitiveOutcome, PrimitiveResult, RobotState,
 };
 
 use crate::primitives::runner::PrimitiveRunner;
 use crate::primitives::{PoseHistory, Tick};
-use crate::safety::{SafetyLayer, SafetyLimits};
+use crate::safety::{SafetyLayer, SafetyLimits, SpindleDuty};
 use robot_model::{JointVector, RobotModel};
 
 /// The controller's tick length, s (the robot side's rate is 1 kHz).
@@ -23,6 +26,8 @@ pub const DT: f64 = 1e-3;
 pub struct TickOutput {
     /// The command for the robot side, through the safety layer.
     pub command: JointCommand,
+    /// What the spindle was allowed to do on this tick.
+    pub duty: SpindleDuty,
     /// Goals that ended on this tick.
     pub results: [Option<PrimitiveResult>; 2],
     /// Progress of the running goal, when due.
@@ -93,11 +98,12 @@ impl Controller {
             history: &self.history,
         };
         let mut out = self.runner.tick(&tick, goal, &self.model, &poses, &q, &qd);
+        let duty = duty_of(out.kind);
         let gravity: [f64; NUM_JOINTS] = self.model.gravity_torques(&poses).into();
         let tip: [f64; 3] = tool.translation.vector.into();
         let command = self
             .safety
-            .filter(state, &out.request, &gravity, &tip, out.duty);
+            .filter(state, &out.request, &gravity, &tip, duty);
         if self.safety.fault().is_some()
             && let Some(r) = self.runner.abort(&tick, PrimitiveOutcome::SafetyStop)
         {
@@ -105,6 +111,7 @@ impl Controller {
         }
         TickOutput {
             command,
+            duty,
             results: out.results,
             feedback: out.feedback,
             tool,
@@ -122,7 +129,116 @@ impl Controller {
     }
 }
 
+/// What the spindle may do for a goal of `kind` (`None`: between goals). Only the goal's kind
+/// counts: not the primitive's phase, nor its mode, nor anything else it says about itself.
+fn duty_of(kind: Option<PrimitiveKind>) -> SpindleDuty {
+    match kind {
+        Some(PrimitiveKind::Insert) => SpindleDuty::Insert,
+        Some(PrimitiveKind::Disassemble) => SpindleDuty::Unscrew,
+        Some(PrimitiveKind::Approach | PrimitiveKind::Mate | PrimitiveKind::Push) | None => {
+            SpindleDuty::Off
+        }
+    }
+}
+
 /// The newest of `beliefs` about a frame before `tick`.
 fn belief_before(beliefs: &[Option<PredicateBelief>; 2], tick: u64) -> Option<&PredicateBelief> {
     beliefs.iter().flatten().find(|b| b.header.tick < tick)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::primitives::{Action, Progress};
+    use crate::safety::SpindleDuty;
+    use shared_types::primitive_params::InsertParams;
+    use shared_types::{Header, Pose, PrimitiveKind, SpindleMode};
+
+    /// The `accurate` scenario's start: the tool points down 30 mm above the bolt.
+    const Q0: [f64; NUM_JOINTS] = [0.0, 0.5252, 0.0, 1.5316, 0.0, 1.0848, 0.0];
+
+    fn controller() -> Controller {
+        let arm = robot_model::ArmSource::builtin()
+            .compose()
+            .expect("the built-in arm composes");
+        Controller::new(RobotModel::from_arm(&arm, Some("tool_tip")).expect("the arm loads"))
+    }
+
+    /// An Insert goal on a bolt 30 mm below the tool at `Q0`.
+    fn insert_goal(c: &Controller, tick: u64) -> PrimitiveGoal {
+        let tip = c.model.link_poses(&JointVector::from(Q0)).tip.translation;
+        PrimitiveGoal {
+            header: Header {
+                tick,
+                ..Header::default()
+            },
+            goal_id: 1,
+            target: Pose {
+                position: [tip.x, tip.y, tip.z - 0.03],
+                rotation: [1.0, 0.0, 0.0, 0.0],
+            },
+            params: InsertParams::default().encode(),
+            timeout_ms: 10_000,
+            kind: PrimitiveKind::Insert.to_raw(),
+            bolt_index: 0,
+        }
+    }
+
+    #[test]
+    fn an_insert_that_asks_for_20_nm_gets_5_and_one_that_asks_for_velocity_gets_the_spindle_off() {
+        let mut c = controller();
+        // A wrong Insert: 20 Nm in torque mode, in a phase it calls its last one.
+        c.runner.forge = Some(|kind, action: &mut Action, progress: &mut Progress| {
+            if kind == PrimitiveKind::Insert {
+                action.spindle_mode = SpindleMode::Torque;
+                action.spindle_setpoint = 20.0;
+                *progress = Progress::Running {
+                    fraction: 0.95,
+                    phase: 3,
+                };
+            }
+        });
+        let goal = insert_goal(&c, 0);
+        let out = c.tick(&RobotState::at_rest(0, Q0), Some(&goal));
+        assert_eq!(out.duty, SpindleDuty::Insert);
+        assert_eq!(out.command.mode(), Ok(SpindleMode::Torque));
+        assert_eq!(
+            out.command.spindle_setpoint, 5.0,
+            "Insert's limit, whatever it asks"
+        );
+        assert_eq!(c.safety().interventions().spindle_clamped, 1);
+
+        // The same Insert asking for the spindle's velocity loop (whose torque we do not bound).
+        c.runner.forge = Some(|kind, action: &mut Action, _: &mut Progress| {
+            if kind == PrimitiveKind::Insert {
+                action.spindle_mode = SpindleMode::Velocity;
+                action.spindle_setpoint = 10.0;
+            }
+        });
+        let out = c.tick(&RobotState::at_rest(1, Q0), None);
+        assert_eq!(out.command.mode(), Ok(SpindleMode::Off));
+        assert_eq!(out.command.spindle_setpoint, 0.0);
+        assert_eq!(c.safety().interventions().spindle_mode_refused, 1);
+
+        // It ends seated while still asking for 20 Nm: from then on, between goals, the
+        // spindle is off.
+        c.runner.forge = Some(|kind, action: &mut Action, progress: &mut Progress| {
+            if kind == PrimitiveKind::Insert {
+                action.spindle_mode = SpindleMode::Torque;
+                action.spindle_setpoint = 20.0;
+                *progress = Progress::Done(PrimitiveOutcome::Succeeded);
+            }
+        });
+        let out = c.tick(&RobotState::at_rest(2, Q0), None);
+        assert_eq!(
+            out.results[1].map(|r| r.outcome()),
+            Some(Ok(PrimitiveOutcome::Succeeded))
+        );
+        assert!(out.command.spindle_setpoint.abs() <= 5.0);
+        for tick in 3..10 {
+            let out = c.tick(&RobotState::at_rest(tick, Q0), None);
+            assert_eq!(out.duty, SpindleDuty::Off);
+            assert_eq!(out.command.mode(), Ok(SpindleMode::Off));
+        }
+    }
 }

@@ -3,7 +3,11 @@
 //! Whatever a primitive or control law asks, what leaves the controller obeys:
 //! - joint torques within the drive limits of the URDF (`effort`) and a torque-rate limit;
 //! - no torque that accelerates a joint further past its velocity limit;
-//! - during Insert the spindle torque is a hard 5 Nm clamp (the paper's seating limit);
+//! - the spindle does what the running goal's kind allows ([`SpindleDuty`], which the
+//!   controller derives from the goal it runs, never from what a primitive says about
+//!   itself): off between goals and during Approach, Mate and Push; during Insert torque
+//!   mode only, at most 5 Nm (the paper's seating limit); during Disassemble up to the tool's
+//!   maximum. A command held for a stale state obeys the duty of the tick it is sent on;
 //! - NaN or infinity anywhere, in the measured state or in the request, is a safe stop;
 //! - a stale state stream (the same or an older tick again) holds the last safe command after
 //!   3 stale ticks, and after 20 gives a controlled stop with a latched fault, as libfranka does;
@@ -35,7 +39,7 @@ pub struct SafetyLimits {
     pub qd_max: [f64; NUM_JOINTS],
     /// Damping of a controlled stop, Nm s/rad.
     pub stop_damping: [f64; NUM_JOINTS],
-    /// Spindle torque limit outside Insert, Nm (the tool's maximum).
+    /// Spindle torque limit during Disassemble, Nm (the tool's maximum).
     pub spindle_torque_max: f64,
     /// Workspace box of the tool tip, base frame, m: `[min, max]` per axis.
     pub workspace: [[f64; 2]; 3],
@@ -89,13 +93,20 @@ pub enum Fault {
     OutsideWorkspace,
 }
 
-/// What the command is for: Insert gets the 5 Nm spindle clamp.
+/// What the spindle may do this tick. The controller derives it from the kind of the goal it
+/// runs (a primitive has no say), so a primitive that gets its own phase or mode wrong
+/// cannot loosen a limit.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum SpindleDuty {
-    /// Anything but Insert.
-    Normal,
-    /// Seating the socket: spindle torque never above [`INSERT_SPINDLE_TORQUE_NM`].
+    /// No goal that turns the spindle: between goals (after a seated Insert too, whose
+    /// socket stays pressed on its head) and during Approach, Mate and Push. The spindle is
+    /// off.
+    Off,
+    /// An Insert goal, seating the socket: torque mode only (a velocity loop's torque is the
+    /// tool's to choose), never above [`INSERT_SPINDLE_TORQUE_NM`].
     Insert,
+    /// A Disassemble goal: either mode, up to the tool's maximum torque.
+    Unscrew,
 }
 
 /// Counts of every intervention since start.
@@ -109,7 +120,8 @@ pub struct Interventions {
     pub velocity_limited: u64,
     /// Spindle torques clamped (5 Nm in Insert, the tool maximum otherwise).
     pub spindle_clamped: u64,
-    /// Spindle velocity requests refused during Insert (only torque mode seats safely).
+    /// Spindle requests switched off: any mode while the duty is [`SpindleDuty::Off`],
+    /// velocity mode during Insert (only torque mode seats safely), an unknown mode.
     pub spindle_mode_refused: u64,
     /// Ticks on which the last safe command was held for a stale state.
     pub stale_holds: u64,
@@ -219,6 +231,8 @@ impl SafetyLayer {
         {
             self.counts.stale_holds += 1;
             held.header.tick = tick;
+            // Held from an earlier tick, perhaps of another goal: today's duty applies.
+            self.limit_spindle(&mut held, duty);
             return held;
         }
 
@@ -258,9 +272,16 @@ impl SafetyLayer {
     fn limit_spindle(&mut self, out: &mut JointCommand, duty: SpindleDuty) {
         let limit = match duty {
             SpindleDuty::Insert => INSERT_SPINDLE_TORQUE_NM,
-            SpindleDuty::Normal => self.limits.spindle_torque_max,
+            SpindleDuty::Unscrew => self.limits.spindle_torque_max,
+            SpindleDuty::Off => 0.0,
         };
         match out.mode() {
+            Ok(SpindleMode::Off) => {}
+            Ok(_) if duty == SpindleDuty::Off => {
+                out.spindle_mode = SpindleMode::Off.to_raw();
+                out.spindle_setpoint = 0.0;
+                self.counts.spindle_mode_refused += 1;
+            }
             Ok(SpindleMode::Torque) => {
                 if out.spindle_setpoint.abs() > limit {
                     out.spindle_setpoint = out.spindle_setpoint.clamp(-limit, limit);
@@ -337,11 +358,11 @@ mod tests {
     #[test]
     fn torques_are_clamped_to_the_drive_limits_and_rate_limited() {
         let mut s = layer();
-        let out = s.filter(&state(0), &request(0, 500.0), &G, &TIP, SpindleDuty::Normal);
+        let out = s.filter(&state(0), &request(0, 500.0), &G, &TIP, SpindleDuty::Off);
         assert_eq!(out.tau[0], 90.0);
         assert_eq!(out.tau[6], 30.0);
         // From 90 Nm, a request of -90 moves at most 2% of 90 = 1.8 Nm per tick.
-        let out = s.filter(&state(1), &request(1, -90.0), &G, &TIP, SpindleDuty::Normal);
+        let out = s.filter(&state(1), &request(1, -90.0), &G, &TIP, SpindleDuty::Off);
         assert!((out.tau[0] - 88.2).abs() < 1e-12, "{}", out.tau[0]);
         let n = s.interventions();
         // Tick 0: all seven clamped; tick 1: joints 5-7 clamped to -30 again.
@@ -371,11 +392,11 @@ mod tests {
             Ok(SpindleMode::Off),
             "velocity mode is refused during Insert"
         );
-        // Outside Insert the tool's full torque is allowed.
+        // Unscrewing, the tool's full torque is allowed.
         let mut req = request(4, 0.0);
         req.spindle_mode = SpindleMode::Torque.to_raw();
         req.spindle_setpoint = 25.0;
-        let out = s.filter(&state(4), &req, &G, &TIP, SpindleDuty::Normal);
+        let out = s.filter(&state(4), &req, &G, &TIP, SpindleDuty::Unscrew);
         assert_eq!(out.spindle_setpoint, 25.0);
         assert_eq!(s.interventions().spindle_clamped, 2);
     }
@@ -385,7 +406,7 @@ mod tests {
         let mut s = layer();
         let mut bad = request(0, 1.0);
         bad.tau[3] = f64::NAN;
-        let out = s.filter(&state(0), &bad, &G, &TIP, SpindleDuty::Normal);
+        let out = s.filter(&state(0), &bad, &G, &TIP, SpindleDuty::Off);
         assert_eq!(s.fault(), Some(Fault::NonFiniteCommand));
         assert!(out.is_finite());
         assert_eq!(
@@ -393,16 +414,16 @@ mod tests {
             "at rest a controlled stop is gravity compensation alone"
         );
         // Latched: a good command afterwards still gets the stop.
-        let out = s.filter(&state(1), &request(1, 5.0), &G, &TIP, SpindleDuty::Normal);
+        let out = s.filter(&state(1), &request(1, 5.0), &G, &TIP, SpindleDuty::Off);
         assert_eq!(out.tau, G);
         s.reset();
-        let out = s.filter(&state(2), &request(2, 0.0), &G, &TIP, SpindleDuty::Normal);
+        let out = s.filter(&state(2), &request(2, 0.0), &G, &TIP, SpindleDuty::Off);
         assert_eq!(out.tau, [0.0; NUM_JOINTS]);
 
         let mut s = layer();
         let mut st = state(0);
         st.qd[1] = f64::INFINITY;
-        let out = s.filter(&st, &request(0, 1.0), &G, &TIP, SpindleDuty::Normal);
+        let out = s.filter(&st, &request(0, 1.0), &G, &TIP, SpindleDuty::Off);
         assert_eq!(s.fault(), Some(Fault::NonFiniteState));
         assert!(out.is_finite());
     }
@@ -410,16 +431,16 @@ mod tests {
     #[test]
     fn a_stale_state_stream_holds_after_three_and_stops_after_twenty() {
         let mut s = layer();
-        let first = s.filter(&state(5), &request(5, 3.0), &G, &TIP, SpindleDuty::Normal);
+        let first = s.filter(&state(5), &request(5, 3.0), &G, &TIP, SpindleDuty::Off);
         for n in 1..=19u32 {
             // The same tick again: nothing new from the robot side.
-            let out = s.filter(&state(5), &request(5, 50.0), &G, &TIP, SpindleDuty::Normal);
+            let out = s.filter(&state(5), &request(5, 50.0), &G, &TIP, SpindleDuty::Off);
             if n >= HOLD_AFTER_STALE {
                 assert_eq!(out.tau, first.tau, "held after {n} stale ticks");
             }
             assert_eq!(s.fault(), None);
         }
-        s.filter(&state(5), &request(5, 50.0), &G, &TIP, SpindleDuty::Normal);
+        s.filter(&state(5), &request(5, 50.0), &G, &TIP, SpindleDuty::Off);
         assert_eq!(s.fault(), Some(Fault::StaleState));
         assert_eq!(s.interventions().stale_holds, 17);
     }
@@ -429,7 +450,7 @@ mod tests {
         let mut s = layer();
         let mut st = state(0);
         st.qd[2] = 3.0;
-        let out = s.filter(&st, &request(0, 1.0), &G, &TIP, SpindleDuty::Normal);
+        let out = s.filter(&st, &request(0, 1.0), &G, &TIP, SpindleDuty::Off);
         assert!(
             out.tau[2] < 0.0,
             "brakes the joint that is too fast: {}",
@@ -440,6 +461,24 @@ mod tests {
     }
 
     #[test]
+    fn with_no_goal_that_turns_it_the_spindle_is_off_whatever_is_asked() {
+        let mut s = layer();
+        for (tick, mode, setpoint) in [
+            (0, SpindleMode::Torque, 2.0),
+            (1, SpindleMode::Velocity, -12.0),
+            (2, SpindleMode::Torque, 0.0),
+        ] {
+            let mut req = request(tick, 0.0);
+            req.spindle_mode = mode.to_raw();
+            req.spindle_setpoint = setpoint;
+            let out = s.filter(&state(tick), &req, &G, &TIP, SpindleDuty::Off);
+            assert_eq!(out.mode(), Ok(SpindleMode::Off), "{mode:?} {setpoint}");
+            assert_eq!(out.spindle_setpoint, 0.0);
+        }
+        assert_eq!(s.interventions().spindle_mode_refused, 3);
+    }
+
+    #[test]
     fn leaving_the_workspace_stops_the_arm() {
         let mut s = layer();
         s.filter(
@@ -447,8 +486,33 @@ mod tests {
             &request(0, 1.0),
             &G,
             &[0.5, 0.0, -0.5],
-            SpindleDuty::Normal,
+            SpindleDuty::Off,
         );
         assert_eq!(s.fault(), Some(Fault::OutsideWorkspace));
+    }
+
+    /// A request of exactly the gravity torques (what holds the arm at rest).
+    #[allow(non_snake_case)]
+    fn G_REQUEST(tick: u64) -> JointCommand {
+        let mut c = JointCommand::zero(tick);
+        c.tau = G;
+        c
+    }
+
+    #[test]
+    fn a_held_command_obeys_the_duty_of_the_tick_it_is_sent_on() {
+        let mut s = layer();
+        let mut req = G_REQUEST(5);
+        req.spindle_mode = SpindleMode::Torque.to_raw();
+        req.spindle_setpoint = 20.0;
+        s.filter(&state(5), &req, &G, &TIP, SpindleDuty::Unscrew);
+        for _ in 0..5 {
+            let out = s.filter(&state(5), &req, &G, &TIP, SpindleDuty::Insert);
+            assert!(
+                out.spindle_setpoint.abs() <= INSERT_SPINDLE_TORQUE_NM,
+                "{} Nm held into an Insert",
+                out.spindle_setpoint
+            );
+        }
     }
 }

@@ -60,7 +60,7 @@ fn the_tool_reaches_a_hover_pose_above_the_bolt_and_holds_it() {
             request.tau = tau.into();
             let gravity: [f64; NUM_JOINTS] = model.gravity_torques(&poses).into();
             let tip: [f64; 3] = poses.tip.translation.vector.into();
-            let cmd = safety.filter(&state, &request, &gravity, &tip, SpindleDuty::Normal);
+            let cmd = safety.filter(&state, &request, &gravity, &tip, SpindleDuty::Off);
             world.apply(&cmd);
             world.step();
             tick += 1;
@@ -147,7 +147,7 @@ fn tilt_after_holding_above(bolt: usize, gains: ImpedanceGains, joint_friction: 
         request.tau = tau.into();
         let gravity: [f64; NUM_JOINTS] = model.gravity_torques(&poses).into();
         let tip: [f64; 3] = poses.tip.translation.vector.into();
-        let cmd = safety.filter(&state, &request, &gravity, &tip, SpindleDuty::Normal);
+        let cmd = safety.filter(&state, &request, &gravity, &tip, SpindleDuty::Off);
         world.apply(&cmd);
         world.step();
     }

@@ -25,7 +25,6 @@ use shared_types::{PrimitiveOutcome, SpindleMode};
 use super::motion::Motion;
 use super::{Action, Dwell, Progress, Release, Tick, z_axis};
 use crate::impedance::{ImpedanceGains, TaskTarget};
-use crate::safety::SpindleDuty;
 use crate::trajectory::MotionLimits;
 
 /// Spindle angle turned that means the bolt has broken loose, rad.
@@ -188,7 +187,6 @@ impl Disassemble {
             gains: feed_gains(),
             spindle_mode: SpindleMode::Velocity,
             spindle_setpoint: speed,
-            duty: SpindleDuty::Normal,
         };
         if outcome.is_some() {
             // Release the spindle from the torque it has now, holding where the feed is.

@@ -14,8 +14,9 @@
 //!   its reaction, and letting go of it at once would snap the tool's roll), then the outcome
 //!   is reported.
 //!
-//! The spindle runs in torque mode from a velocity loop here (the safety layer refuses
-//! velocity mode during Insert and caps the torque at 5 Nm, so seating can never exceed it).
+//! The spindle runs in torque mode from a velocity loop here (during an Insert goal the safety
+//! layer refuses velocity mode and caps the torque at 5 Nm, whatever this primitive asks, so
+//! seating can never exceed it).
 //! Failures: `NoEngagement` after `max_search_revolutions` on the head without dropping (the
 //! axis is off by more than the socket's engagement tolerance, or nothing is there);
 //! `DepthNotReached` when the seating torque is felt before the depth (jammed).
@@ -26,7 +27,6 @@ use shared_types::{PrimitiveOutcome, SpindleMode};
 
 use super::{Action, Dwell, Progress, Release, Tick, z_axis};
 use crate::impedance::{ImpedanceGains, TaskTarget};
-use crate::safety::SpindleDuty;
 
 /// Descent speed of the target along the tool axis far above the head, m/s.
 pub const DESCENT_SPEED: f64 = 0.04;
@@ -221,7 +221,6 @@ impl Insert {
                 SpindleMode::Torque
             },
             spindle_setpoint: if outcome.is_some() { 0.0 } else { spindle },
-            duty: SpindleDuty::Insert,
         };
         let progress = match outcome {
             Some(o) => Progress::Done(o),

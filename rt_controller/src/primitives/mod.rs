@@ -3,10 +3,12 @@
 //! A primitive is a small state machine over what the robot measures (joint state, flange
 //! force/torque, spindle angle and torque) and what perception believes (bolt offset,
 //! obstacles). Each tick it answers with an [`Action`]: a task-space target with the gains to
-//! track it, a spindle request, and the safety duty the command runs under; and with its
-//! [`Progress`], which ends in a [`PrimitiveOutcome`]. The [`runner::PrimitiveRunner`] owns one
-//! preallocated instance of each, starts them from goals, enforces the goal's timeout, and
-//! holds the pose between goals, so nothing in the loop allocates.
+//! track it and a spindle request; and with its [`Progress`], which ends in a
+//! [`PrimitiveOutcome`]. What the spindle may do is not the primitive's to say: the controller
+//! derives it from the goal's kind ([`crate::safety::SpindleDuty`]). The
+//! [`runner::PrimitiveRunner`] owns one preallocated instance of each, starts them from goals,
+//! enforces the goal's timeout, and holds the pose between goals, so nothing in the loop
+//! allocates.
 //!
 //! Frames: poses are of the tool frame (`tool_tip`: origin at the socket mouth, z along the
 //! spindle, out of the socket) in the robot base frame. A bolt pose (the goal's `target`) has
@@ -25,7 +27,6 @@ use nalgebra::{Isometry3, Point3, Quaternion, Translation3, UnitQuaternion, Vect
 use shared_types::{Pose, PredicateBelief, PrimitiveOutcome, RobotState, SpindleMode};
 
 use crate::impedance::{ImpedanceGains, TaskTarget};
-use crate::safety::SpindleDuty;
 
 /// Ticks of tool poses kept, to place a belief taken a while ago (perception answers within
 /// one camera period, 33 ticks, in lock-step; more in real time).
@@ -114,8 +115,6 @@ pub struct Action {
     pub spindle_mode: SpindleMode,
     /// The spindle's setpoint, in the mode's unit.
     pub spindle_setpoint: f64,
-    /// The safety duty the command runs under.
-    pub duty: SpindleDuty,
 }
 
 impl Action {
@@ -126,7 +125,6 @@ impl Action {
             gains: ImpedanceGains::default(),
             spindle_mode: SpindleMode::Off,
             spindle_setpoint: 0.0,
-            duty: SpindleDuty::Normal,
         }
     }
 }

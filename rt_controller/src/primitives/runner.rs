@@ -22,7 +22,6 @@ use super::mate::Mate;
 use super::push::Push;
 use super::{Action, Progress, Tick, isometry};
 use crate::impedance::{CartesianImpedance, ImpedanceGains, TaskTarget};
-use crate::safety::SpindleDuty;
 use robot_model::{JointVector, LinkPoses, RobotModel};
 
 /// Ticks between feedback messages of the running goal.
@@ -43,8 +42,9 @@ struct Active {
 pub struct Output {
     /// The command to pass through the safety layer.
     pub request: JointCommand,
-    /// The duty it runs under.
-    pub duty: SpindleDuty,
+    /// The kind of the goal whose primitive made the request (it may have ended on this
+    /// tick); `None` between goals, when the runner holds the pose.
+    pub kind: Option<PrimitiveKind>,
     /// Goals that ended this tick (a preempted or refused one and the running one at most).
     pub results: [Option<PrimitiveResult>; 2],
     /// Progress of the running goal, every [`FEEDBACK_EVERY`] ticks.
@@ -63,6 +63,10 @@ pub struct PrimitiveRunner {
     law: CartesianImpedance,
     /// The action of the last tick; between goals it is repeated (the pose being held).
     last: Option<Action>,
+    /// A deliberately wrong primitive: rewrites what the running one returned, so tests can
+    /// show that nothing a primitive says about itself loosens a limit.
+    #[cfg(test)]
+    pub(crate) forge: Option<fn(PrimitiveKind, &mut Action, &mut Progress)>,
 }
 
 fn result(a: &Active, tick: u64, outcome: PrimitiveOutcome) -> PrimitiveResult {
@@ -92,6 +96,8 @@ impl PrimitiveRunner {
             active: None,
             law: CartesianImpedance::new(ImpedanceGains::default(), posture),
             last: None,
+            #[cfg(test)]
+            forge: None,
         }
     }
 
@@ -195,6 +201,7 @@ impl PrimitiveRunner {
             }
         }
         let mut feedback = None;
+        let kind = self.active.map(|a| a.kind);
         let action = match self.active {
             Some(mut a) => {
                 let (action, progress) = match a.kind {
@@ -203,6 +210,14 @@ impl PrimitiveRunner {
                     PrimitiveKind::Push => self.push.step(t),
                     PrimitiveKind::Insert => self.insert.step(t),
                     PrimitiveKind::Disassemble => self.disassemble.step(t),
+                };
+                #[cfg(test)]
+                let (action, progress) = {
+                    let (mut action, mut progress) = (action, progress);
+                    if let Some(forge) = self.forge {
+                        forge(a.kind, &mut action, &mut progress);
+                    }
+                    (action, progress)
                 };
                 a.max_spindle_torque = a.max_spindle_torque.max(t.state.spindle_torque.abs());
                 let progress = if t.tick >= a.deadline {
@@ -226,7 +241,6 @@ impl PrimitiveRunner {
                             h.target.velocity = nalgebra::Vector6::zeros();
                             h.spindle_mode = SpindleMode::Off;
                             h.spindle_setpoint = 0.0;
-                            h.duty = SpindleDuty::Normal;
                             h
                         } else {
                             self.law.reset_integral();
@@ -268,7 +282,7 @@ impl PrimitiveRunner {
         self.last = Some(action);
         Output {
             request,
-            duty: action.duty,
+            kind,
             results,
             feedback,
         }

@@ -157,7 +157,7 @@ impl SimEpisode {
         }
         let cmd = out.command;
         let tool = out.tool;
-        if self.controller.runner().last_action().map(|a| a.duty) == Some(SpindleDuty::Insert) {
+        if out.duty == SpindleDuty::Insert {
             match cmd.mode() {
                 Ok(SpindleMode::Torque) => {
                     self.max_insert_command =
