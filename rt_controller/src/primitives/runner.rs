@@ -39,7 +39,7 @@ struct Active {
 
 /// What the runner produced this tick.
 #[derive(Debug, Clone, Copy)]
-pub struct Output {
+pub(crate) struct Output {
     /// The command to pass through the safety layer.
     pub request: JointCommand,
     /// The kind of the goal whose primitive made the request (it may have ended on this
@@ -52,6 +52,25 @@ pub struct Output {
 }
 
 /// Runs primitive goals.
+///
+/// What the runner asks for has not been through the safety layer, so outside this crate
+/// only [`crate::controller::Controller::tick`] turns it into a command:
+///
+/// ```compile_fail,E0624
+/// use robot_model::{JointVector, LinkPoses, RobotModel};
+/// use rt_controller::primitives::Tick;
+/// use rt_controller::primitives::runner::PrimitiveRunner;
+///
+/// fn unfiltered(
+///     runner: &mut PrimitiveRunner,
+///     t: &Tick,
+///     model: &RobotModel,
+///     poses: &LinkPoses,
+///     q: &JointVector,
+/// ) {
+///     let _ = runner.tick(t, None, model, poses, q, q);
+/// }
+/// ```
 #[derive(Debug, Clone)]
 pub struct PrimitiveRunner {
     approach: Approach,
@@ -86,7 +105,7 @@ fn result(a: &Active, tick: u64, outcome: PrimitiveOutcome) -> PrimitiveResult {
 impl PrimitiveRunner {
     /// A runner holding the pose of the first state it sees, with the arm's redundancy kept
     /// near `posture`.
-    pub fn new(posture: JointVector) -> Self {
+    pub(crate) fn new(posture: JointVector) -> Self {
         Self {
             approach: Approach::default(),
             mate: Mate::default(),
@@ -102,7 +121,7 @@ impl PrimitiveRunner {
     }
 
     /// Keeps the arm's redundancy near `posture` from now on.
-    pub fn set_posture(&mut self, posture: JointVector) {
+    pub(crate) fn set_posture(&mut self, posture: JointVector) {
         self.law.posture = posture;
     }
 
@@ -149,7 +168,7 @@ impl PrimitiveRunner {
 
     /// Ends the running goal with `outcome` (a safety stop, a shutdown) and holds the tool
     /// where it is.
-    pub fn abort(&mut self, t: &Tick, outcome: PrimitiveOutcome) -> Option<PrimitiveResult> {
+    pub(crate) fn abort(&mut self, t: &Tick, outcome: PrimitiveOutcome) -> Option<PrimitiveResult> {
         let a = self.active.take()?;
         self.last = Some(Action::hold(TaskTarget::hold(t.tool)));
         self.law.reset_integral();
@@ -157,8 +176,8 @@ impl PrimitiveRunner {
     }
 
     /// One tick: starts `goal` if one arrived, steps the running goal or holds, and returns
-    /// the joint command request (not yet through the safety layer).
-    pub fn tick(
+    /// the joint command request (not yet through the safety layer, hence not public).
+    pub(crate) fn tick(
         &mut self,
         t: &Tick,
         goal: Option<&PrimitiveGoal>,
