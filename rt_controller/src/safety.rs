@@ -1,7 +1,10 @@
 //! The safety layer: the last thing every joint command passes through, in every mode.
 //!
 //! Whatever a primitive or control law asks, what leaves the controller obeys:
-//! - joint torques within the drive limits of the URDF (`effort`) and a torque-rate limit;
+//! - joint torques within the drive limits of the URDF (`effort`) and a torque-rate limit,
+//!   which steps from whatever was sent last (a filtered command, a held one or a stop) and,
+//!   before the first command, from the gravity torques of the first state (what a robot
+//!   side holding its arm applies);
 //! - no torque that accelerates a joint further past its velocity limit;
 //! - the spindle does what the running goal's kind allows ([`SpindleDuty`], which the
 //!   controller derives from the goal it runs, never from what a primitive says about
@@ -222,9 +225,13 @@ impl SafetyLayer {
             }
         }
 
+        // The rate limit steps from what was sent last, whichever path sent it: a stop, a
+        // hold or a filtered request.
         if self.fault.is_some() {
             self.counts.stopped_ticks += 1;
-            return self.controlled_stop(state, gravity, tick);
+            let stop = self.controlled_stop(state, gravity, tick);
+            self.last_tau = Some(stop.tau);
+            return stop;
         }
         if self.stale >= HOLD_AFTER_STALE
             && let Some(mut held) = self.last_safe
@@ -233,8 +240,12 @@ impl SafetyLayer {
             held.header.tick = tick;
             // Held from an earlier tick, perhaps of another goal: today's duty applies.
             self.limit_spindle(&mut held, duty);
+            self.last_tau = Some(held.tau);
             return held;
         }
+        // Before the first command the robot side holds the arm against gravity: the first
+        // step is measured from there (the state is finite here, so its gravity is too).
+        let last = self.last_tau.unwrap_or(*gravity);
 
         let mut out = *request;
         out.header.tick = tick;
@@ -250,13 +261,11 @@ impl SafetyLayer {
                 tau = tau.clamp(-max, max);
                 self.counts.torque_clamped += 1;
             }
-            if let Some(last) = self.last_tau {
-                let step = self.limits.tau_step_max[j];
-                let limited = tau.clamp(last[j] - step, last[j] + step);
-                if limited != tau {
-                    tau = limited;
-                    self.counts.torque_rate_limited += 1;
-                }
+            let step = self.limits.tau_step_max[j];
+            let limited = tau.clamp(last[j] - step, last[j] + step);
+            if limited != tau {
+                tau = limited;
+                self.counts.torque_rate_limited += 1;
             }
             out.tau[j] = tau;
         }
@@ -357,16 +366,32 @@ mod tests {
 
     #[test]
     fn torques_are_clamped_to_the_drive_limits_and_rate_limited() {
-        let mut s = layer();
+        let mut s = layer_stepping(1000.0);
         let out = s.filter(&state(0), &request(0, 500.0), &G, &TIP, SpindleDuty::Off);
         assert_eq!(out.tau[0], 90.0);
         assert_eq!(out.tau[6], 30.0);
+        assert_eq!(s.interventions().torque_clamped, 7);
+
+        let mut s = layer();
+        for tick in 0..100 {
+            s.filter(
+                &state(tick),
+                &request(tick, 90.0),
+                &G,
+                &TIP,
+                SpindleDuty::Off,
+            );
+        }
         // From 90 Nm, a request of -90 moves at most 2% of 90 = 1.8 Nm per tick.
-        let out = s.filter(&state(1), &request(1, -90.0), &G, &TIP, SpindleDuty::Off);
+        let out = s.filter(
+            &state(100),
+            &request(100, -90.0),
+            &G,
+            &TIP,
+            SpindleDuty::Off,
+        );
         assert!((out.tau[0] - 88.2).abs() < 1e-12, "{}", out.tau[0]);
-        let n = s.interventions();
-        // Tick 0: all seven clamped; tick 1: joints 5-7 clamped to -30 again.
-        assert_eq!((n.torque_clamped, n.torque_rate_limited), (10, 7));
+        assert_eq!(out.tau[6], 30.0 - 0.6);
     }
 
     #[test]
@@ -417,8 +442,8 @@ mod tests {
         let out = s.filter(&state(1), &request(1, 5.0), &G, &TIP, SpindleDuty::Off);
         assert_eq!(out.tau, G);
         s.reset();
-        let out = s.filter(&state(2), &request(2, 0.0), &G, &TIP, SpindleDuty::Off);
-        assert_eq!(out.tau, [0.0; NUM_JOINTS]);
+        let out = s.filter(&state(2), &gravity_request(2), &G, &TIP, SpindleDuty::Off);
+        assert_eq!(out.tau, G);
 
         let mut s = layer();
         let mut st = state(0);
@@ -447,7 +472,7 @@ mod tests {
 
     #[test]
     fn past_the_velocity_limit_only_braking_torque_passes() {
-        let mut s = layer();
+        let mut s = layer_stepping(1000.0);
         let mut st = state(0);
         st.qd[2] = 3.0;
         let out = s.filter(&st, &request(0, 1.0), &G, &TIP, SpindleDuty::Off);
@@ -492,8 +517,7 @@ mod tests {
     }
 
     /// A request of exactly the gravity torques (what holds the arm at rest).
-    #[allow(non_snake_case)]
-    fn G_REQUEST(tick: u64) -> JointCommand {
+    fn gravity_request(tick: u64) -> JointCommand {
         let mut c = JointCommand::zero(tick);
         c.tau = G;
         c
@@ -502,7 +526,7 @@ mod tests {
     #[test]
     fn a_held_command_obeys_the_duty_of_the_tick_it_is_sent_on() {
         let mut s = layer();
-        let mut req = G_REQUEST(5);
+        let mut req = gravity_request(5);
         req.spindle_mode = SpindleMode::Torque.to_raw();
         req.spindle_setpoint = 20.0;
         s.filter(&state(5), &req, &G, &TIP, SpindleDuty::Unscrew);
@@ -512,6 +536,79 @@ mod tests {
                 out.spindle_setpoint.abs() <= INSERT_SPINDLE_TORQUE_NM,
                 "{} Nm held into an Insert",
                 out.spindle_setpoint
+            );
+        }
+    }
+    /// A layer whose torque steps are `step` Nm per tick on every joint.
+    fn layer_stepping(step: f64) -> SafetyLayer {
+        let mut limits = SafetyLimits::from_drives(
+            [90.0, 90.0, 90.0, 90.0, 30.0, 30.0, 30.0],
+            [2.4; NUM_JOINTS],
+        );
+        limits.tau_step_max = [step; NUM_JOINTS];
+        SafetyLayer::new(limits)
+    }
+
+    #[test]
+    fn the_first_command_steps_from_the_gravity_torques_not_from_anything() {
+        let mut s = layer();
+        let out = s.filter(&state(0), &request(0, 500.0), &G, &TIP, SpindleDuty::Off);
+        for j in 0..NUM_JOINTS {
+            let step = s.limits.tau_step_max[j];
+            assert!(
+                (out.tau[j] - G[j]).abs() <= step + 1e-12,
+                "joint {j}: {} from gravity {}",
+                out.tau[j],
+                G[j]
+            );
+        }
+    }
+
+    #[test]
+    fn after_a_reset_the_torque_steps_from_the_stop_not_from_before_the_fault() {
+        let mut s = layer_stepping(1.0);
+        for tick in 0..100 {
+            s.filter(
+                &state(tick),
+                &request(tick, 10.0),
+                &G,
+                &TIP,
+                SpindleDuty::Off,
+            );
+        }
+        let mut bad = request(100, 10.0);
+        bad.tau[0] = f64::NAN;
+        let stop = s.filter(&state(100), &bad, &G, &TIP, SpindleDuty::Off);
+        assert_eq!(stop.tau, G, "at rest the stop is gravity compensation");
+        s.reset();
+        let out = s.filter(&state(101), &request(101, 10.0), &G, &TIP, SpindleDuty::Off);
+        for j in 0..NUM_JOINTS {
+            assert!(
+                (out.tau[j] - stop.tau[j]).abs() <= 1.0 + 1e-12,
+                "joint {j} jumped from {} to {}",
+                stop.tau[j],
+                out.tau[j]
+            );
+        }
+    }
+
+    #[test]
+    fn after_a_stale_hold_the_torque_steps_from_the_held_command() {
+        let mut s = layer_stepping(1.0);
+        let first = s.filter(&state(5), &gravity_request(5), &G, &TIP, SpindleDuty::Off);
+        let mut held = first;
+        for _ in 0..5 {
+            // The same tick again, the law asking ever more.
+            held = s.filter(&state(5), &request(5, 30.0), &G, &TIP, SpindleDuty::Off);
+        }
+        assert_eq!(held.tau, first.tau, "held");
+        let out = s.filter(&state(6), &request(6, 30.0), &G, &TIP, SpindleDuty::Off);
+        for j in 0..NUM_JOINTS {
+            assert!(
+                (out.tau[j] - held.tau[j]).abs() <= 1.0 + 1e-12,
+                "joint {j} jumped from {} to {}",
+                held.tau[j],
+                out.tau[j]
             );
         }
     }
