@@ -5,7 +5,8 @@
 //!   which steps from whatever was sent last (a filtered command, a held one or a stop) and,
 //!   before the first command, from the gravity torques of the first state (what a robot
 //!   side holding its arm applies);
-//! - no torque that accelerates a joint further past its velocity limit;
+//! - no torque that accelerates a joint further past its velocity limit: such a joint gets
+//!   gravity compensation and the stop's damping instead;
 //! - the spindle does what the running goal's kind allows ([`SpindleDuty`], which the
 //!   controller derives from the goal it runs, never from what a primitive says about
 //!   itself): off between goals and during Approach, Mate and Push; during Insert torque
@@ -251,9 +252,12 @@ impl SafetyLayer {
         out.header.tick = tick;
         for j in 0..NUM_JOINTS {
             let mut tau = out.tau[j];
-            // No push further past the velocity limit: braking torque only.
-            if state.qd[j].abs() > self.limits.qd_max[j] && tau * state.qd[j] > 0.0 {
-                tau = -self.limits.stop_damping[j] * state.qd[j];
+            // No push further past the velocity limit: what accelerates a joint is the torque
+            // beyond its gravity's, and a joint that gets one in the direction it already
+            // moves too fast gets the stop's brake instead, on top of gravity compensation
+            // (without it a joint falling under gravity would be dropped, not braked).
+            if state.qd[j].abs() > self.limits.qd_max[j] && (tau - gravity[j]) * state.qd[j] > 0.0 {
+                tau = gravity[j] - self.limits.stop_damping[j] * state.qd[j];
                 self.counts.velocity_limited += 1;
             }
             let max = self.limits.tau_max[j];
@@ -611,5 +615,19 @@ mod tests {
                 out.tau[j]
             );
         }
+    }
+    #[test]
+    fn past_the_velocity_limit_a_joint_under_gravity_is_braked_not_dropped() {
+        let mut s = layer_stepping(1000.0);
+        let mut st = state(0);
+        // Joint 2 falls the way its 40 Nm of gravity pulls it, faster than its limit, and the
+        // law has lost its gravity term: braking must not drop the arm.
+        st.qd[1] = -2.5;
+        let d = s.limits.stop_damping[1];
+        let mut req = gravity_request(0);
+        req.tau[1] = 0.0;
+        let out = s.filter(&st, &req, &G, &TIP, SpindleDuty::Off);
+        assert_eq!(out.tau[1], G[1] + d * 2.5, "gravity plus the brake");
+        assert_eq!(s.interventions().velocity_limited, 1);
     }
 }
