@@ -17,8 +17,10 @@
 //!   3 stale ticks, and after 20 gives a controlled stop with a latched fault, as libfranka does;
 //! - the tool leaving its workspace box is a controlled stop with a latched fault.
 //!
-//! A controlled stop commands gravity compensation plus joint damping and the spindle off,
-//! and stays latched until [`SafetyLayer::reset`]. Every intervention is counted.
+//! A controlled stop commands gravity compensation (with the newest finite gravity torques, so
+//! a NaN in the posture does not drop the arm) plus joint damping on fresh velocities only,
+//! and the spindle off, and stays latched until [`SafetyLayer::reset`]. Every intervention is
+//! counted.
 //! Allocation-free.
 
 use shared_types::{JointCommand, NUM_JOINTS, RobotState, SpindleMode};
@@ -141,6 +143,9 @@ pub struct SafetyLayer {
     limits: SafetyLimits,
     last_tau: Option<[f64; NUM_JOINTS]>,
     last_safe: Option<JointCommand>,
+    /// The newest finite gravity torque of each joint: what a stop holds the arm with when
+    /// the state's posture cannot give one (a NaN in it).
+    last_gravity: [f64; NUM_JOINTS],
     last_tick: Option<u64>,
     stale: u32,
     fault: Option<Fault>,
@@ -154,6 +159,7 @@ impl SafetyLayer {
             limits,
             last_tau: None,
             last_safe: None,
+            last_gravity: [0.0; NUM_JOINTS],
             last_tick: None,
             stale: 0,
             fault: None,
@@ -228,9 +234,14 @@ impl SafetyLayer {
 
         // The rate limit steps from what was sent last, whichever path sent it: a stop, a
         // hold or a filtered request.
+        for (last, g) in self.last_gravity.iter_mut().zip(gravity) {
+            if g.is_finite() {
+                *last = *g;
+            }
+        }
         if self.fault.is_some() {
             self.counts.stopped_ticks += 1;
-            let stop = self.controlled_stop(state, gravity, tick);
+            let stop = self.controlled_stop(state, fresh, tick);
             self.last_tau = Some(stop.tau);
             return stop;
         }
@@ -318,21 +329,15 @@ impl SafetyLayer {
     }
 
     /// Gravity compensation plus joint damping, spindle off: the arm comes to rest where it
-    /// is. Uses the gravity torques only when they are finite.
-    fn controlled_stop(
-        &self,
-        state: &RobotState,
-        gravity: &[f64; NUM_JOINTS],
-        tick: u64,
-    ) -> JointCommand {
+    /// is. The gravity torques are the newest finite ones (this tick's unless its posture
+    /// had a NaN in it); the damping acts on the measured velocity only when the state is
+    /// `fresh`, since a damper on a velocity the robot side keeps repeating is a constant
+    /// push, not a brake.
+    fn controlled_stop(&self, state: &RobotState, fresh: bool, tick: u64) -> JointCommand {
         let mut cmd = JointCommand::zero(tick);
         for j in 0..NUM_JOINTS {
-            let g = if gravity[j].is_finite() {
-                gravity[j]
-            } else {
-                0.0
-            };
-            let qd = if state.qd[j].is_finite() {
+            let g = self.last_gravity[j];
+            let qd = if fresh && state.qd[j].is_finite() {
                 state.qd[j]
             } else {
                 0.0
@@ -629,5 +634,40 @@ mod tests {
         let out = s.filter(&st, &req, &G, &TIP, SpindleDuty::Off);
         assert_eq!(out.tau[1], G[1] + d * 2.5, "gravity plus the brake");
         assert_eq!(s.interventions().velocity_limited, 1);
+    }
+    #[test]
+    fn a_stop_on_a_state_the_model_cannot_use_keeps_the_last_gravity_it_had() {
+        let mut s = layer();
+        s.filter(&state(0), &gravity_request(0), &G, &TIP, SpindleDuty::Off);
+        let mut st = state(1);
+        st.q[3] = f64::NAN;
+        // Gravity from a posture with a NaN in it is NaN everywhere.
+        let out = s.filter(
+            &st,
+            &gravity_request(1),
+            &[f64::NAN; NUM_JOINTS],
+            &TIP,
+            SpindleDuty::Off,
+        );
+        assert_eq!(s.fault(), Some(Fault::NonFiniteState));
+        assert_eq!(out.tau, G, "the arm is held, not dropped");
+    }
+
+    #[test]
+    fn a_stop_on_a_stale_stream_does_not_keep_pushing_with_the_last_velocity() {
+        let mut s = layer();
+        let mut st = state(5);
+        st.qd[1] = 0.5;
+        s.filter(&st, &gravity_request(5), &G, &TIP, SpindleDuty::Off);
+        // The robot side repeats that state: its velocity is no longer the arm's.
+        let mut out = gravity_request(5);
+        for _ in 0..25 {
+            out = s.filter(&st, &gravity_request(5), &G, &TIP, SpindleDuty::Off);
+        }
+        assert_eq!(s.fault(), Some(Fault::StaleState));
+        assert_eq!(
+            out.tau, G,
+            "a damper on a velocity from the past is a constant push"
+        );
     }
 }
