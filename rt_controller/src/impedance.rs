@@ -8,7 +8,9 @@
 //! joints' stiction, and the wrist camera then sees the head 1.5 mm off the tool axis after
 //! every Mate), gravity is compensated from the model, and the one
 //! redundant degree of freedom of the 7-DOF arm is kept near a posture through the null-space
-//! projector `N = I - J^T (J J^T)^-1 J`, so it never fights the task. Stiffness is what a
+//! projector `N = I - J^T (J J^T)^-1 J`, so it never fights the task (near a singularity the
+//! inverse is damped, `(J J^T + lambda^2 I)^-1`, with `lambda` zero away from one, so the
+//! projector stays bounded where its numerical error would grow). Stiffness is what a
 //! contact task needs: compliant enough to touch a bolt head without hurting anyone, stiff
 //! enough to hold the socket within a millimetre. Fixed-size, allocation-free.
 //!
@@ -95,6 +97,43 @@ impl TaskTarget {
             force: Vector3::zeros(),
         }
     }
+}
+
+/// Where `J J^T` counts as near-singular: below this distance from singular (the reciprocal
+/// of its inverse's Frobenius norm, m^2 on the linear rows) the inverse in the null-space
+/// projector is damped. Away from it the damping is exactly zero, so the law is the undamped
+/// one bit for bit: the reference episodes come no closer than 9.3e-3 (`disasm run
+/// --scenario pack --seed 1`, 14 bolts) and 3.2e-2 (`--scenario inaccurate --seed 11`).
+pub const SINGULAR_BELOW: f64 = 1e-3;
+
+/// The damping added to `J J^T` at a singularity (`lambda^2`, in the units of `J J^T`: m^2
+/// on the linear rows, 1 on the angular ones); it falls linearly to zero at
+/// [`SINGULAR_BELOW`].
+pub const DAMPING_AT_SINGULARITY: f64 = 1e-3;
+
+/// How far `J J^T` is from singular: the reciprocal of its inverse's Frobenius norm, which
+/// lies between its smallest eigenvalue divided by sqrt(6) and that eigenvalue (0 when it has
+/// no inverse, or one that is not finite). Cheap: the inverse is needed anyway.
+fn distance_from_singular(inverse: Option<&SMatrix<f64, 6, 6>>) -> f64 {
+    match inverse.map(|inv| 1.0 / inv.norm()) {
+        Some(d) if d.is_finite() => d,
+        _ => 0.0,
+    }
+}
+
+/// The inverse of `J J^T` the null-space projector uses: the plain one away from
+/// singularities; near one, that of `J J^T + lambda^2 I` (damped least squares), whose
+/// projector stays bounded where the plain inverse's numerical error grows without bound
+/// (at a stretched elbow it made the posture term several times the posture spring).
+fn task_space_inverse(jac: &SMatrix<f64, 6, 7>) -> Option<SMatrix<f64, 6, 6>> {
+    let jjt = jac * jac.transpose();
+    let inverse = jjt.try_inverse();
+    let distance = distance_from_singular(inverse.as_ref());
+    if distance >= SINGULAR_BELOW {
+        return inverse;
+    }
+    let lambda2 = DAMPING_AT_SINGULARITY * (1.0 - distance / SINGULAR_BELOW);
+    (jjt + SMatrix::<f64, 6, 6>::identity() * lambda2).try_inverse()
 }
 
 /// The law with its gains, posture and integral state.
@@ -186,15 +225,74 @@ impl CartesianImpedance {
         }
         let task = jac.transpose() * wrench;
         let posture = (self.posture - q) * g.k_null - qd * g.d_null;
-        let jjt = jac * jac.transpose();
-        let null = match jjt.try_inverse() {
+        let null = match task_space_inverse(&jac) {
             Some(inv) => {
                 let projector = SMatrix::<f64, 7, 7>::identity() - jac.transpose() * inv * jac;
                 projector * posture
             }
-            // At a singularity the projector is undefined: drop the posture term this tick.
+            // Not even the damped inverse exists (a NaN in the Jacobian): no posture term.
             None => JointVector::zeros(),
         };
         task + model.gravity_torques(poses) + null
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn model() -> RobotModel {
+        let arm = robot_model::ArmSource::builtin()
+            .compose()
+            .expect("the built-in arm composes");
+        RobotModel::from_arm(&arm, Some("tool_tip")).expect("the arm loads")
+    }
+
+    /// The posture term the law adds at `q`, at rest on its target (no task wrench).
+    fn null_space_torque(
+        model: &RobotModel,
+        q: &JointVector,
+        posture: &JointVector,
+    ) -> JointVector {
+        let poses = model.link_poses(q);
+        let mut law = CartesianImpedance::new(ImpedanceGains::default(), *posture);
+        let target = TaskTarget::hold(poses.tip);
+        let tau = law.torques(model, &poses, q, &JointVector::zeros(), &target, 1e-3);
+        tau - model.gravity_torques(&poses)
+    }
+
+    #[test]
+    fn at_a_stretched_elbow_the_posture_term_is_no_larger_than_the_posture_spring() {
+        let model = model();
+        let posture = JointVector::from([0.3, -0.2, 0.1, 0.4, -0.3, 0.2, 0.5]);
+        // The elbow all but straight: the arm cannot move its tool along itself.
+        for elbow in [0.0, 1e-12, 1e-8, 1e-5] {
+            let q = JointVector::from([0.3, 0.5, 0.2, elbow, 0.1, 0.7, 0.0]);
+            let spring = (posture - q) * ImpedanceGains::default().k_null;
+            let null = null_space_torque(&model, &q, &posture);
+            // A projector, damped or not, never lengthens what it projects.
+            assert!(
+                null.norm() <= spring.norm() * (1.0 + 1e-9),
+                "elbow {elbow}: {:.3} Nm from a {:.3} Nm posture spring",
+                null.norm(),
+                spring.norm()
+            );
+        }
+    }
+
+    #[test]
+    fn away_from_singularities_the_projector_uses_the_undamped_inverse_bit_for_bit() {
+        let model = model();
+        // The start of the `accurate` scenario, and a posture of the pack.
+        for q in [
+            [0.0, 0.5252, 0.0, 1.5316, 0.0, 1.0848, 0.0],
+            [0.4, 0.3, -0.2, 1.1, 0.3, 1.4, -0.6],
+        ] {
+            let jac = model.jacobian(&model.link_poses(&JointVector::from(q)));
+            let plain = (jac * jac.transpose()).try_inverse();
+            let bits = |m: Option<SMatrix<f64, 6, 6>>| m.map(|m| m.map(f64::to_bits));
+            assert!(plain.is_some(), "{q:?} is singular");
+            assert_eq!(bits(task_space_inverse(&jac)), bits(plain), "{q:?}");
+        }
     }
 }
