@@ -215,6 +215,72 @@ fn a_seized_bolt_ends_the_run_at_once_and_stale_results_are_ignored() {
 }
 
 #[test]
+fn a_disassemble_stopped_on_a_feed_mismatch_is_failed_like_a_cam_out() {
+    // Approach, Insert, then a Disassemble that fails with `outcome`, to the bound: what
+    // the executive decides after each failure.
+    let run = |outcome: PrimitiveOutcome| {
+        let mut e = executive();
+        let b = belief(1, 0.95, 0.97);
+        let mut g = goal(e.start(&b).unwrap());
+        let mut after = Vec::new();
+        for _ in 0..10 {
+            let failed = g.kind() == Ok(PrimitiveKind::Disassemble);
+            let d = e
+                .on_result(
+                    &result(
+                        &g,
+                        if failed {
+                            outcome
+                        } else {
+                            PrimitiveOutcome::Succeeded
+                        },
+                    ),
+                    &b,
+                )
+                .unwrap()
+                .unwrap();
+            if failed {
+                after.push((d, e.facts().above, e.facts().cramped));
+            }
+            match d {
+                Decision::Dispatch(next) => g = next,
+                _ => break,
+            }
+        }
+        (after, e.bolts_done().to_vec())
+    };
+    let (cam_out, cam_out_bolts) = run(PrimitiveOutcome::CamOut);
+    let (mismatch, mismatch_bolts) = run(PrimitiveOutcome::FeedMismatch);
+    assert_eq!(mismatch.len(), MAX_FAILURES_PER_PRIMITIVE as usize);
+    // Back above the bolt after each, the socket no longer counted as seated, and given up
+    // after as many tries; the reason recorded is the one reported.
+    assert_eq!(
+        mismatch
+            .iter()
+            .map(|(d, above, cramped)| (goal_kind(d), *above, *cramped))
+            .collect::<Vec<_>>(),
+        cam_out
+            .iter()
+            .map(|(d, above, cramped)| (goal_kind(d), *above, *cramped))
+            .collect::<Vec<_>>(),
+    );
+    assert_eq!(goal_kind(&mismatch[0].0), Some(PrimitiveKind::Approach));
+    assert_eq!(mismatch_bolts.len(), cam_out_bolts.len());
+    assert_eq!(
+        mismatch_bolts.last().and_then(|b| b.reason),
+        Some(PrimitiveOutcome::FeedMismatch)
+    );
+}
+
+/// The kind of the goal a decision dispatches, if it dispatches one.
+fn goal_kind(d: &Decision) -> Option<PrimitiveKind> {
+    match d {
+        Decision::Dispatch(g) => g.kind().ok(),
+        _ => None,
+    }
+}
+
+#[test]
 fn the_classic_baseline_trusts_the_coarse_pose_whatever_perception_says() {
     use planner::executive::Method;
     let domain = parse_domain_file(&domains().join("bolt.pddl").to_string_lossy()).unwrap();

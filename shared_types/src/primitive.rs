@@ -48,6 +48,11 @@ wire_enum! {
         ResidualTooLarge = 10,
         /// The wrist camera did not see the target bolt.
         TargetNotSeen = 11,
+        /// Unscrewing, the tool's travel away from the head left the thread's pitch times
+        /// the turns by more than the tolerance: a cam-out risk, stopped by the controller
+        /// below the primitive (the spindle off for the rest of the goal) before the socket
+        /// slipped off the head.
+        FeedMismatch = 12,
     }
 }
 
@@ -106,7 +111,7 @@ pub struct PrimitiveFeedback {
 /// How a goal ended.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable)]
-#[type_name("disasm/PrimitiveResult/v1")]
+#[type_name("disasm/PrimitiveResult/v2")]
 pub struct PrimitiveResult {
     /// Sequence number, tick at which it ended, publish time.
     pub header: Header,
@@ -118,7 +123,8 @@ pub struct PrimitiveResult {
     pub max_spindle_torque: f64,
     /// A [`PrimitiveKind`] as `u32`.
     pub kind: u32,
-    /// A [`PrimitiveOutcome`] as `u32`.
+    /// A [`PrimitiveOutcome`] as `u32` (v2: `FeedMismatch` added, which a v1 reader would
+    /// not know).
     pub outcome: u32,
 }
 

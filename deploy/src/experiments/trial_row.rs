@@ -91,6 +91,8 @@ pub enum FailureReason {
     NoEngagement,
     /// The socket cammed out while unscrewing.
     CamOut,
+    /// Unscrewing was stopped before a cam-out: the tool's feed left the thread's pitch.
+    FeedMismatch,
     /// Push left something in the clearance zone.
     ObstacleNotCleared,
     /// A primitive ran out of time.
@@ -109,9 +111,10 @@ pub enum FailureReason {
 
 impl FailureReason {
     /// Every reason.
-    pub const ALL: [FailureReason; 9] = [
+    pub const ALL: [FailureReason; 10] = [
         FailureReason::NoEngagement,
         FailureReason::CamOut,
+        FailureReason::FeedMismatch,
         FailureReason::ObstacleNotCleared,
         FailureReason::PrimitiveTimeout,
         FailureReason::SeizedBolt,
@@ -126,6 +129,7 @@ impl FailureReason {
         match self {
             FailureReason::NoEngagement => "no_engagement",
             FailureReason::CamOut => "cam_out",
+            FailureReason::FeedMismatch => "feed_mismatch",
             FailureReason::ObstacleNotCleared => "obstacle_not_cleared",
             FailureReason::PrimitiveTimeout => "primitive_timeout",
             FailureReason::SeizedBolt => "seized_bolt",
@@ -149,6 +153,7 @@ impl FailureReason {
                 FailureReason::NoEngagement
             }
             PrimitiveOutcome::CamOut => FailureReason::CamOut,
+            PrimitiveOutcome::FeedMismatch => FailureReason::FeedMismatch,
             PrimitiveOutcome::ObstacleNotCleared => FailureReason::ObstacleNotCleared,
             PrimitiveOutcome::Timeout => FailureReason::PrimitiveTimeout,
             PrimitiveOutcome::Seized => FailureReason::SeizedBolt,

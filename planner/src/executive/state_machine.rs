@@ -361,8 +361,9 @@ impl Executive {
                 return self.plan(belief, result.header.tick).map(Some);
             }
             // Start over from above the bolt where the failure left the wrist camera without
-            // a view to plan on: cammed out (the socket is off the head), an Insert that did
-            // not engage (the socket sits low beside the head), a Mate that lost the head.
+            // a view to plan on: a failed Disassemble (cammed out, the socket off the head, or
+            // stopped on a feed mismatch, the socket loose on it), an Insert that did not
+            // engage (the socket sits low beside the head), a Mate that lost the head.
             if kind == PrimitiveKind::Disassemble
                 || kind == PrimitiveKind::Insert
                 || outcome == PrimitiveOutcome::TargetNotSeen
