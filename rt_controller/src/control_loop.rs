@@ -156,6 +156,11 @@ pub fn run(
     r.count("safety_stale_holds", n.stale_holds);
     r.count("safety_stopped_ticks", n.stopped_ticks);
     r.count("safety_faults", n.faults);
+    r.count("safety_feed_mismatches", n.feed_mismatches);
+    // How close the unscrews came to the feed tolerances, micrometres.
+    let peak = safety.feed_mismatch_peak();
+    r.count("feed_ahead_peak_um", (peak.ahead_m * 1e6).round() as u64);
+    r.count("feed_behind_peak_um", (peak.behind_m * 1e6).round() as u64);
     if let Some(fault) = safety.fault() {
         tracing::warn!("safety fault latched: {fault:?}");
     }

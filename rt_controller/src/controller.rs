@@ -13,7 +13,7 @@ use shared_types::{
     PrimitiveOutcome, PrimitiveResult, RobotState,
 };
 
-use crate::primitives::runner::PrimitiveRunner;
+use crate::primitives::runner::{PrimitiveRunner, Stepped};
 use crate::primitives::{PoseHistory, Tick};
 use crate::safety::{SafetyLayer, SafetyLimits, SpindleDuty};
 use robot_model::{JointVector, RobotModel};
@@ -98,7 +98,26 @@ impl Controller {
             history: &self.history,
         };
         let mut out = self.runner.tick(&tick, goal, &self.model, &poses, &q, &qd);
-        let duty = duty_of(out.kind);
+        let duty = match out.goal {
+            Some(Stepped {
+                kind: PrimitiveKind::Disassemble,
+                goal_id,
+                started,
+                thread: Some(thread),
+            }) => {
+                let duty =
+                    self.safety
+                        .unscrew((goal_id, started), thread, state.spindle_angle, &tool);
+                // The feed left the pitch: the goal ends here, the spindle off.
+                if duty == SpindleDuty::Off
+                    && let Some(r) = self.runner.stop_feed(&tick)
+                {
+                    out.results[1] = Some(r);
+                }
+                duty
+            }
+            other => duty_of(other.map(|g| g.kind)),
+        };
         let gravity: [f64; NUM_JOINTS] = self.model.gravity_torques(&poses).into();
         let tip: [f64; 3] = tool.translation.vector.into();
         let command = self
@@ -131,13 +150,18 @@ impl Controller {
 
 /// What the spindle may do for a goal of `kind` (`None`: between goals). Only the goal's kind
 /// counts: not the primitive's phase, nor its mode, nor anything else it says about itself.
+/// A Disassemble goal's duty also depends on its feed ([`SafetyLayer::unscrew`]); one
+/// without a thread to check it against (which the runner never starts) gets none.
 fn duty_of(kind: Option<PrimitiveKind>) -> SpindleDuty {
     match kind {
         Some(PrimitiveKind::Insert) => SpindleDuty::Insert,
-        Some(PrimitiveKind::Disassemble) => SpindleDuty::Unscrew,
-        Some(PrimitiveKind::Approach | PrimitiveKind::Mate | PrimitiveKind::Push) | None => {
-            SpindleDuty::Off
-        }
+        Some(
+            PrimitiveKind::Approach
+            | PrimitiveKind::Mate
+            | PrimitiveKind::Push
+            | PrimitiveKind::Disassemble,
+        )
+        | None => SpindleDuty::Off,
     }
 }
 
@@ -151,7 +175,7 @@ mod tests {
     use super::*;
     use crate::primitives::{Action, Progress};
     use crate::safety::SpindleDuty;
-    use shared_types::primitive_params::InsertParams;
+    use shared_types::primitive_params::{ApproachParams, DisassembleParams, InsertParams};
     use shared_types::{Header, Pose, PrimitiveKind, SpindleMode};
 
     /// The `accurate` scenario's start: the tool points down 30 mm above the bolt.
@@ -239,6 +263,144 @@ mod tests {
             let out = c.tick(&RobotState::at_rest(tick, Q0), None);
             assert_eq!(out.duty, SpindleDuty::Off);
             assert_eq!(out.command.mode(), Ok(SpindleMode::Off));
+        }
+    }
+
+    /// The controller and the simulator's world, in lock-step, as the process set runs them.
+    struct InSim {
+        world: sim::World,
+        c: Controller,
+        tick: u64,
+        next_id: u64,
+    }
+
+    impl InSim {
+        fn accurate(seed: u64) -> Self {
+            let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+            let scenario = sim::Scenario::from_file(&root.join("sim/scenarios/accurate.toml"))
+                .expect("the accurate scenario");
+            Self {
+                world: sim::World::from_scenario(&scenario, seed).expect("its world"),
+                c: controller(),
+                tick: 0,
+                next_id: 1,
+            }
+        }
+
+        /// Runs a goal of `kind` with `params` on the coarse bolt pose to its result; also the
+        /// command sent on the tick it ended.
+        fn run(
+            &mut self,
+            kind: PrimitiveKind,
+            params: [f64; 8],
+        ) -> (PrimitiveResult, JointCommand) {
+            let goal = PrimitiveGoal {
+                header: Header {
+                    tick: self.tick,
+                    ..Header::default()
+                },
+                goal_id: self.next_id,
+                target: self.world.coarse_target_pose(),
+                params,
+                timeout_ms: 20_000,
+                kind: kind.to_raw(),
+                bolt_index: 0,
+            };
+            self.next_id += 1;
+            let mut pending = Some(goal);
+            for _ in 0..30_000 {
+                let state = self.world.measure(self.tick);
+                let out = self.c.tick(&state, pending.take().as_ref());
+                self.world.apply(&out.command);
+                self.world.step();
+                self.tick += 1;
+                if let Some(r) = out
+                    .results
+                    .into_iter()
+                    .flatten()
+                    .find(|r| r.goal_id == goal.goal_id)
+                {
+                    return (r, out.command);
+                }
+            }
+            panic!("{kind:?} gave no result");
+        }
+
+        /// Approach and Insert: the socket seated on the bolt.
+        fn seated(seed: u64) -> Self {
+            let mut s = Self::accurate(seed);
+            for (kind, params) in [
+                (PrimitiveKind::Approach, ApproachParams::default().encode()),
+                (PrimitiveKind::Insert, InsertParams::default().encode()),
+            ] {
+                let (r, _) = s.run(kind, params);
+                assert_eq!(r.outcome(), Ok(PrimitiveOutcome::Succeeded), "{kind:?}");
+            }
+            s
+        }
+    }
+
+    thread_local! {
+        /// Where the forged Disassemble's feed started (its first target), per test thread.
+        static FEED_START: std::cell::Cell<Option<nalgebra::Vector3<f64>>> =
+            const { std::cell::Cell::new(None) };
+    }
+
+    /// A Disassemble that feeds `factor` times what it should, from where its feed starts.
+    fn feed_off_by(factor: f64, action: &mut Action) {
+        let target = &mut action.target;
+        let start = FEED_START.with(|s| *s.get().get_or_insert(target.pose.translation.vector));
+        FEED_START.with(|s| s.set(Some(start)));
+        let fed = target.pose.translation.vector - start;
+        target.pose.translation.vector = start + fed * factor;
+        target.velocity *= factor;
+    }
+
+    #[test]
+    fn a_disassemble_that_feeds_20_percent_off_the_pitch_is_stopped_before_the_socket_slips() {
+        for (factor, forge) in [
+            (
+                1.2,
+                (|kind, action: &mut Action, _: &mut Progress| {
+                    if kind == PrimitiveKind::Disassemble {
+                        feed_off_by(1.2, action);
+                    }
+                }) as fn(PrimitiveKind, &mut Action, &mut Progress),
+            ),
+            (0.8, |kind, action: &mut Action, _: &mut Progress| {
+                if kind == PrimitiveKind::Disassemble {
+                    feed_off_by(0.8, action);
+                }
+            }),
+        ] {
+            FEED_START.with(|s| s.set(None));
+            let mut s = InSim::seated(1);
+            s.c.runner.forge = Some(forge);
+            let (r, command) = s.run(
+                PrimitiveKind::Disassemble,
+                DisassembleParams::default().encode(),
+            );
+            let bolt = &s.world.bolts()[0];
+            eprintln!(
+                "feed x{factor}: {:?} after {} ticks, rise {:.2} mm, {} cam-outs",
+                r.outcome(),
+                r.ticks_taken,
+                bolt.rise * 1e3,
+                bolt.camouts
+            );
+            assert_eq!(
+                r.outcome(),
+                Ok(PrimitiveOutcome::FeedMismatch),
+                "feed x{factor}"
+            );
+            assert_eq!(bolt.camouts, 0, "feed x{factor}: the socket slipped first");
+            assert_ne!(bolt.phase, sim::bolt::BoltPhase::Out);
+            assert_eq!(
+                command.mode(),
+                Ok(SpindleMode::Off),
+                "the spindle stops at once"
+            );
+            assert_eq!(s.c.safety().interventions().feed_mismatches, 1);
         }
     }
 }

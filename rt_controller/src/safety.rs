@@ -12,6 +12,12 @@
 //!   itself): off between goals and during Approach, Mate and Push; during Insert torque
 //!   mode only, at most 5 Nm (the paper's seating limit); during Disassemble up to the tool's
 //!   maximum. A command held for a stale state obeys the duty of the tick it is sent on;
+//! - the unscrew feed, checked below the primitive ([`SafetyLayer::unscrew`]): during a
+//!   Disassemble goal the tool's measured travel away from the head along its axis must stay
+//!   within [`FEED_AHEAD_TOLERANCE_M`] ahead of and [`FEED_BEHIND_TOLERANCE_M`] behind the
+//!   thread's pitch times the turns the spindle has made since the goal began, until the
+//!   thread is out; outside it the spindle is off for the rest of that goal, and the
+//!   controller ends the goal `FeedMismatch` (a cam-out risk);
 //! - NaN or infinity anywhere, in the measured state or in the request, is a safe stop;
 //! - a stale state stream (the same or an older tick again) holds the last safe command after
 //!   3 stale ticks, and after 20 gives a controlled stop with a latched fault, as libfranka does;
@@ -23,7 +29,12 @@
 //! counted.
 //! Allocation-free.
 
+use std::f64::consts::TAU;
+
+use nalgebra::Isometry3;
 use shared_types::{JointCommand, NUM_JOINTS, RobotState, SpindleMode};
+
+pub use shared_types::primitive_params::{FEED_AHEAD_TOLERANCE_M, FEED_BEHIND_TOLERANCE_M};
 
 /// The paper's limit for seating the socket: the spindle never pushes harder during Insert.
 pub const INSERT_SPINDLE_TORQUE_NM: f64 = 5.0;
@@ -135,6 +146,46 @@ pub struct Interventions {
     pub stopped_ticks: u64,
     /// Faults latched.
     pub faults: u64,
+    /// Disassemble goals whose feed left the thread's pitch: the spindle went off and the
+    /// goal ended `FeedMismatch`.
+    pub feed_mismatches: u64,
+}
+
+/// The thread a Disassemble goal unscrews, as its parameters state it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Thread {
+    /// Pitch, m per revolution.
+    pub pitch_m: f64,
+    /// Engaged length, m: once the turns have taken the head this far the bolt is out, and the
+    /// tool may lift off it.
+    pub length_m: f64,
+}
+
+/// The largest feed mismatches a layer has seen: how close the unscrews came to the
+/// tolerances.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct FeedPeak {
+    /// The tool ahead of the head's rise (lifting off it), m.
+    pub ahead_m: f64,
+    /// The tool behind it (the head pushing into the socket), m.
+    pub behind_m: f64,
+}
+
+/// The feed of the Disassemble goal being watched: where it started and how it stands.
+#[derive(Debug, Clone, Copy)]
+struct FeedWatch {
+    /// The goal's id and start tick.
+    goal: (u64, u64),
+    thread: Thread,
+    /// Spindle angle at the goal's first tick, rad.
+    start_angle: f64,
+    /// Tool position and unit tool axis at the goal's first tick, base frame.
+    start: nalgebra::Vector3<f64>,
+    axis: nalgebra::Vector3<f64>,
+    /// The turns have taken the thread out: the check is over for this goal.
+    out: bool,
+    /// The feed left the tolerance: the spindle is off for the rest of this goal.
+    tripped: bool,
 }
 
 /// The safety layer. One per control loop; feed it every state and every command.
@@ -150,6 +201,9 @@ pub struct SafetyLayer {
     stale: u32,
     fault: Option<Fault>,
     counts: Interventions,
+    feed: Option<FeedWatch>,
+    /// Largest feed mismatches seen while a check was on.
+    feed_peak: FeedPeak,
 }
 
 impl SafetyLayer {
@@ -164,6 +218,8 @@ impl SafetyLayer {
             stale: 0,
             fault: None,
             counts: Interventions::default(),
+            feed: None,
+            feed_peak: FeedPeak::default(),
         }
     }
 
@@ -175,6 +231,75 @@ impl SafetyLayer {
     /// Intervention counts.
     pub fn interventions(&self) -> Interventions {
         self.counts
+    }
+
+    /// The spindle duty of one tick of a Disassemble goal on `thread` (`goal`: its id and the
+    /// tick it started on), from the feed invariant; call it on every tick of the goal,
+    /// before [`SafetyLayer::filter`], with the measured spindle angle and tool pose.
+    ///
+    /// On the goal's first tick it notes where the feed starts. From then on the tool's
+    /// travel away from the head (along minus the tool axis of that first tick) must stay
+    /// close to the pitch times the turns the spindle has made counter-clockwise since: at
+    /// most [`FEED_AHEAD_TOLERANCE_M`] ahead of it and [`FEED_BEHIND_TOLERANCE_M`] behind,
+    /// for only then does the socket go up with the head. Until the turns have taken the
+    /// thread out the duty is [`SpindleDuty::Unscrew`]; from the first tick outside it is
+    /// [`SpindleDuty::Off`] for the rest of the goal (counted once), and the caller ends the
+    /// goal. Nothing the primitive says enters.
+    pub fn unscrew(
+        &mut self,
+        goal: (u64, u64),
+        thread: Thread,
+        spindle_angle: f64,
+        tool: &Isometry3<f64>,
+    ) -> SpindleDuty {
+        let position = tool.translation.vector;
+        let mut w = match self.feed {
+            Some(w) if w.goal == goal => w,
+            _ => FeedWatch {
+                goal,
+                thread,
+                start_angle: spindle_angle,
+                start: position,
+                axis: tool.rotation * nalgebra::Vector3::z(),
+                out: false,
+                tripped: false,
+            },
+        };
+        if !w.out && !w.tripped {
+            let turns = (w.start_angle - spindle_angle) / TAU;
+            let rise = w.thread.pitch_m * turns;
+            let travel = (w.start - position).dot(&w.axis);
+            let ahead = travel - rise;
+            if rise >= w.thread.length_m {
+                w.out = true;
+            } else if (-FEED_BEHIND_TOLERANCE_M..=FEED_AHEAD_TOLERANCE_M).contains(&ahead) {
+                let peak = &mut self.feed_peak;
+                peak.ahead_m = peak.ahead_m.max(ahead);
+                peak.behind_m = peak.behind_m.max(-ahead);
+            } else {
+                // Also a NaN: a feed that cannot be checked is not a feed that holds.
+                w.tripped = true;
+                self.counts.feed_mismatches += 1;
+                tracing::warn!(
+                    goal = goal.0,
+                    travel_mm = travel * 1e3,
+                    expected_mm = rise * 1e3,
+                    "unscrew feed off the thread's pitch: spindle off"
+                );
+            }
+        }
+        self.feed = Some(w);
+        if w.tripped {
+            SpindleDuty::Off
+        } else {
+            SpindleDuty::Unscrew
+        }
+    }
+
+    /// The largest feed mismatches seen while [`SafetyLayer::unscrew`] was checking: how
+    /// close pitch-matched unscrews come to the tolerances.
+    pub fn feed_mismatch_peak(&self) -> FeedPeak {
+        self.feed_peak
     }
 
     /// Clears a latched fault (an operator's decision, never automatic).

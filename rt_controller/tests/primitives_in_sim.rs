@@ -1,10 +1,12 @@
 //! Each primitive in the simulator's world: it succeeds from the situation it is for and fails
-//! with a reason, never a hang, where it cannot. Insert never sends more than 5 Nm.
+//! with a reason, never a hang, where it cannot. Insert never sends more than 5 Nm; an unscrew
+//! whose feed leaves the thread's pitch is stopped by the controller below the primitive.
 //! Perception is the harness's oracle (the true bolt and obstacles): these judge control.
 
 mod common;
 
 use common::sim_episode::SimEpisode;
+use rt_controller::safety::{FEED_AHEAD_TOLERANCE_M, FEED_BEHIND_TOLERANCE_M};
 use shared_types::primitive_params::{
     ApproachParams, DisassembleParams, InsertParams, MateParams, PushParams,
 };
@@ -143,24 +145,77 @@ fn a_pitch_matched_disassemble_removes_the_bolt() {
     assert!(ep.world.verdict().target_out);
     assert!(!ep.world.verdict().arm_pack_collision);
     assert_eq!(ep.controller.safety().fault(), None);
+    // The controller's own check of the feed never came near its tolerance.
+    let peak = ep.controller.safety().feed_mismatch_peak();
+    assert!(
+        peak.ahead_m < 0.5 * FEED_AHEAD_TOLERANCE_M
+            && peak.behind_m < 0.5 * FEED_BEHIND_TOLERANCE_M,
+        "feed off the pitch by {peak:?}"
+    );
+    assert_eq!(ep.controller.safety().interventions().feed_mismatches, 0);
 }
 
 #[test]
-fn a_feed_20_percent_off_the_pitch_is_caught_as_cam_out() {
-    for ratio in [1.2, 0.8] {
+fn a_feed_20_percent_off_the_pitch_is_stopped_by_the_controller_before_the_socket_slips() {
+    // The task says M8 x 1.25 and the primitive feeds that, but the bolt is an M8 x 1 fine
+    // thread: the feed runs 25 % ahead of the head (20 % of the feed). Below the primitive the
+    // controller sees the tool's travel part from the pitch times the turns and stops the
+    // spindle before the socket's float lets go of the head. (A goal cannot ask for such a
+    // feed itself: see the next tests.)
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let mut scenario =
+        sim::Scenario::from_file(&root.join("sim/scenarios/accurate.toml")).expect("scenario");
+    scenario.bolts.bolt.pitch_m = 1.0e-3;
+    for seed in [1, 2] {
+        let mut ep = SimEpisode::from_scenario(&scenario, seed);
+        let target = ep.coarse();
+        assert_eq!(approach(&mut ep, target), PrimitiveOutcome::Succeeded);
+        assert_eq!(insert(&mut ep, target), PrimitiveOutcome::Succeeded);
+        assert_eq!(
+            disassemble(&mut ep, target, 1.0),
+            PrimitiveOutcome::FeedMismatch,
+            "seed {seed}"
+        );
+        let bolt = &ep.world.bolts()[0];
+        assert_eq!(bolt.camouts, 0, "seed {seed}: the socket slipped first");
+        assert_ne!(bolt.phase, BoltPhase::Out);
+        assert_eq!(ep.controller.safety().interventions().feed_mismatches, 1);
+        // The spindle is off from then on: the bolt turns no further.
+        let rise = bolt.rise;
+        ep.idle(500);
+        let turned_on = ep.world.bolts()[0].rise - rise;
+        assert!(
+            turned_on.abs() < 0.05e-3,
+            "the bolt rose {:.3} mm more",
+            turned_on * 1e3
+        );
+    }
+}
+
+#[test]
+fn a_feed_ratio_just_inside_what_the_thread_allows_still_unscrews_the_bolt() {
+    let thread = DisassembleParams::default().thread_length_m;
+    let off = 0.9 * shared_types::primitive_params::FEED_MISMATCH_MAX_M / thread;
+    for ratio in [1.0 + off, 1.0 - off] {
         let (mut ep, target) = seated(1);
         assert_eq!(
             disassemble(&mut ep, target, ratio),
-            PrimitiveOutcome::CamOut,
+            PrimitiveOutcome::Succeeded,
             "feed ratio {ratio}"
         );
-        let bolt = &ep.world.bolts()[0];
-        assert!(
-            bolt.camouts >= 1,
-            "the world saw no cam-out at ratio {ratio}"
-        );
-        assert_ne!(bolt.phase, BoltPhase::Out);
+        assert_eq!(ep.world.bolts()[0].phase, BoltPhase::Out);
+        assert_eq!(ep.controller.safety().interventions().feed_mismatches, 0);
     }
+}
+
+#[test]
+fn a_feed_ratio_the_thread_cannot_take_pitch_matched_is_refused() {
+    let (mut ep, target) = seated(1);
+    assert_eq!(
+        disassemble(&mut ep, target, 1.2),
+        PrimitiveOutcome::InvalidGoal
+    );
+    assert_eq!(ep.world.bolts()[0].phase, BoltPhase::Seated);
 }
 
 #[test]

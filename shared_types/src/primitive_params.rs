@@ -256,6 +256,32 @@ impl InsertParams {
     }
 }
 
+/// How far the tool may run ahead of the head while it unscrews, m: its travel away from the
+/// head beyond the goal's pitch times the spindle's turns (lifting the socket off the head).
+/// The controller checks it below the primitive and stops the spindle outside it
+/// (`PrimitiveOutcome::FeedMismatch`); [`FEED_BEHIND_TOLERANCE_M`] is the other side.
+///
+/// Geometry does not bind either side: a hex socket on an M8 head (5.3 mm high) engages the
+/// 4 mm of its pocket and loses it only millimetres off. What holds a turning head axially is
+/// the slip-fit socket's float, which lets go at 15 N, 0.75 mm of travel (the tool file's
+/// cam-out force over its 20 kN/m axial stiffness), and Insert leaves it pressed on the head
+/// with 8 N. Hence two sides. Ahead, a pull must undo the press and then pull the 15 N: a feed
+/// 20 % too fast cams the socket out 1.08 mm ahead (measured in the simulator). A
+/// pitch-matched unscrew runs up to 0.31 mm ahead while the bolt breaks loose, the spindle not
+/// yet turning, as the press relaxes onto the feed's axial stiffness, and 0.01 mm ahead by the
+/// end of the thread (measured on the 14 bolts of the pack and every shipped arm). 0.6 mm is
+/// twice that offset and under the pull-off; one tolerance for both sides would have had
+/// 0.05 mm to spare on either.
+pub const FEED_AHEAD_TOLERANCE_M: f64 = 0.6e-3;
+
+/// How far the tool may fall behind the head while it unscrews, m: travel short of the
+/// goal's pitch times the turns. Behind, the feed pushes a float already pressed with 8 N
+/// towards its 15 N: a feed 20 % too slow cams the socket out 0.42 mm behind, an M8 x 1 bolt
+/// unscrewed as M8 x 1.25 at 0.39 mm (measured in the simulator), while a pitch-matched
+/// unscrew is never more than 0.034 mm behind. 0.25 mm stops the spindle at least 0.14 mm
+/// short of a cam-out, at seven times the largest pitch-matched lag.
+pub const FEED_BEHIND_TOLERANCE_M: f64 = 0.25e-3;
+
 /// `Disassemble`: turn counter-clockwise and feed away by the pitch per revolution until the
 /// thread is out.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -266,8 +292,15 @@ pub struct DisassembleParams {
     pub thread_length_m: f64,
     /// Spindle speed, revolutions per second (counter-clockwise).
     pub speed_rev_s: f64,
-    /// Feed per revolution as a multiple of the pitch: 1 is pitch-matched; anything else is
-    /// a deliberate mismatch (calibration and fault-injection experiments).
+    /// Feed per revolution as a multiple of the pitch: 1 is pitch-matched; anything else is a
+    /// deliberate mismatch for calibration, bounded by what the thread allows. A ratio whose
+    /// mismatch over the thread length exceeds the feed tolerance cannot be unscrewed without
+    /// the controller stopping it, so `|feed_ratio - 1| * thread_length_m` may be at most
+    /// [`FEED_MISMATCH_MAX_M`], half the smaller tolerance (1.25 % over the default 10 mm): the
+    /// mismatch grows with the turns while the tool's own compliance offset (up to 0.31 mm
+    /// ahead at break-loose) decays with them, so the two never add up to a tolerance. A
+    /// mismatch the controller must stop comes from the world (a bolt of another pitch) or a
+    /// wrong primitive, not a goal.
     pub feed_ratio: f64,
     /// The tool's largest torque, Nm: a bolt that does not turn at it is seized.
     pub tool_max_torque_nm: f64,
@@ -314,12 +347,31 @@ impl DisassembleParams {
             pitch_m: read(p, P, "pitch_m", 0, 1e-4, 0.01)?,
             thread_length_m: read(p, P, "thread_length_m", 1, 5e-4, 0.1)?,
             speed_rev_s: read(p, P, "speed_rev_s", 2, 0.05, 10.0)?,
-            feed_ratio: read(p, P, "feed_ratio", 3, 0.0, 3.0)?,
+            feed_ratio: read_feed_ratio(p, P)?,
             tool_max_torque_nm: read(p, P, "tool_max_torque_nm", 4, 1.0, 500.0)?,
             free_torque_nm: read(p, P, "free_torque_nm", 5, 0.0, 5.0)?,
             retract_m: read(p, P, "retract_m", 6, 0.0, 0.3)?,
         })
     }
+}
+
+/// The largest feed mismatch a goal may ask for over its whole thread, m: half the smaller of
+/// the feed tolerances, [`FEED_BEHIND_TOLERANCE_M`].
+pub const FEED_MISMATCH_MAX_M: f64 = 0.5 * FEED_BEHIND_TOLERANCE_M;
+
+/// Slot 3, the feed ratio, within what the thread of slot 1 allows: a mismatch of at most
+/// [`FEED_MISMATCH_MAX_M`] over the thread's length.
+fn read_feed_ratio(p: &[f64; 8], primitive: &'static str) -> Result<f64, ParamError> {
+    let thread = read(p, primitive, "thread_length_m", 1, 5e-4, 0.1)?;
+    let off = FEED_MISMATCH_MAX_M / thread;
+    read(p, primitive, "feed_ratio", 3, 1.0 - off, 1.0 + off).map_err(|e| ParamError {
+        reason: if e.value.is_finite() {
+            "mismatch over the thread length beyond what the feed tolerance allows"
+        } else {
+            e.reason
+        },
+        ..e
+    })
 }
 
 #[cfg(test)]
@@ -365,5 +417,36 @@ mod tests {
         assert_eq!(e.reason, "not a finite number");
         // All zeros is not a valid goal: nothing defaults silently.
         assert!(DisassembleParams::decode(&[0.0; 8]).is_err());
+    }
+
+    #[test]
+    fn a_feed_ratio_the_thread_cannot_take_pitch_matched_is_refused() {
+        let goal = |feed_ratio: f64, thread_length_m: f64| {
+            DisassembleParams {
+                feed_ratio,
+                thread_length_m,
+                ..DisassembleParams::default()
+            }
+            .encode()
+        };
+        // Over 10 mm of thread, half the 0.25 mm tolerance is a ratio off by 1.25 %.
+        assert!(DisassembleParams::decode(&goal(1.012, 0.010)).is_ok());
+        assert!(DisassembleParams::decode(&goal(0.988, 0.010)).is_ok());
+        for ratio in [1.2, 0.8, 1.013, 0.987, 0.0, 3.0] {
+            let e = DisassembleParams::decode(&goal(ratio, 0.010)).unwrap_err();
+            assert_eq!(e.field, "feed_ratio", "{ratio}");
+            assert_eq!(
+                e.reason, "mismatch over the thread length beyond what the feed tolerance allows",
+                "{ratio}"
+            );
+        }
+        // A short thread allows more: 20 % over 0.5 mm is 0.1 mm.
+        assert!(DisassembleParams::decode(&goal(1.2, 0.0005)).is_ok());
+        assert_eq!(
+            DisassembleParams::decode(&goal(f64::NAN, 0.010))
+                .unwrap_err()
+                .reason,
+            "not a finite number"
+        );
     }
 }

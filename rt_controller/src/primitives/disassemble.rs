@@ -15,6 +15,10 @@
 //! Failures: `Seized` when the spindle stalls at the tool's maximum torque for a second
 //! without turning; `CamOut` when the torque drops to that of a free spindle before the
 //! spindle has turned the thread out (the socket has slipped off the head).
+//!
+//! The feed is not this primitive's to vouch for: below it the controller compares the tool's
+//! measured travel with the pitch times the turns and stops the spindle when they part
+//! ([`crate::safety::SafetyLayer::unscrew`], `FeedMismatch`), whatever is asked here.
 
 use std::f64::consts::TAU;
 
@@ -93,6 +97,12 @@ impl Disassemble {
         self.free.reset();
         self.pending = None;
         self.hold = TaskTarget::hold(t.tool);
+    }
+
+    /// The failure it has decided and not yet reported (it reports after releasing the
+    /// spindle's torque): what a goal stopped during that release ended with in fact.
+    pub fn decided_failure(&self) -> Option<PrimitiveOutcome> {
+        self.pending.filter(|o| *o != PrimitiveOutcome::Succeeded)
     }
 
     /// Revolutions turned counter-clockwise since the start.

@@ -22,6 +22,7 @@ use super::mate::Mate;
 use super::push::Push;
 use super::{Action, Progress, Tick, isometry};
 use crate::impedance::{CartesianImpedance, ImpedanceGains, TaskTarget};
+use crate::safety::Thread;
 use robot_model::{JointVector, LinkPoses, RobotModel};
 
 /// Ticks between feedback messages of the running goal.
@@ -32,9 +33,25 @@ pub const FEEDBACK_EVERY: u64 = 10;
 struct Active {
     goal_id: u64,
     kind: PrimitiveKind,
+    /// The thread of a Disassemble goal, from its parameters.
+    thread: Option<Thread>,
     started: u64,
     deadline: u64,
     max_spindle_torque: f64,
+}
+
+/// The goal whose primitive made a tick's request, as the runner (not the primitive) knows
+/// it: what the safety duty is derived from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Stepped {
+    /// Its kind.
+    pub kind: PrimitiveKind,
+    /// Its id.
+    pub goal_id: u64,
+    /// The tick it started on (with the id, what tells one goal from the next).
+    pub started: u64,
+    /// Its thread, if it is a Disassemble goal.
+    pub thread: Option<Thread>,
 }
 
 /// What the runner produced this tick.
@@ -42,9 +59,9 @@ struct Active {
 pub(crate) struct Output {
     /// The command to pass through the safety layer.
     pub request: JointCommand,
-    /// The kind of the goal whose primitive made the request (it may have ended on this
-    /// tick); `None` between goals, when the runner holds the pose.
-    pub kind: Option<PrimitiveKind>,
+    /// The goal whose primitive made the request (it may have ended on this tick); `None`
+    /// between goals, when the runner holds the pose.
+    pub goal: Option<Stepped>,
     /// Goals that ended this tick (a preempted or refused one and the running one at most).
     pub results: [Option<PrimitiveResult>; 2],
     /// Progress of the running goal, every [`FEEDBACK_EVERY`] ticks.
@@ -130,7 +147,12 @@ impl PrimitiveRunner {
         self.active.map(|a| (a.kind, a.goal_id))
     }
 
-    fn begin(&mut self, goal: &PrimitiveGoal, t: &Tick) -> Result<PrimitiveKind, GoalError> {
+    /// Starts `goal`'s primitive: its kind, and its thread if it unscrews one.
+    fn begin(
+        &mut self,
+        goal: &PrimitiveGoal,
+        t: &Tick,
+    ) -> Result<(PrimitiveKind, Option<Thread>), GoalError> {
         let kind = goal.kind().map_err(|_| GoalError::Kind)?;
         let bolt = isometry(&goal.target);
         // Primitives start from the pose being held, not the measured one: the held target's
@@ -141,6 +163,7 @@ impl PrimitiveRunner {
         {
             return Err(GoalError::Target);
         }
+        let mut thread = None;
         match kind {
             PrimitiveKind::Approach => {
                 let p = ApproachParams::decode(&goal.params)?;
@@ -161,9 +184,26 @@ impl PrimitiveRunner {
             PrimitiveKind::Disassemble => {
                 let p = DisassembleParams::decode(&goal.params)?;
                 self.disassemble.start(t, &from, p);
+                thread = Some(Thread {
+                    pitch_m: p.pitch_m,
+                    length_m: p.thread_length_m,
+                });
             }
         }
-        Ok(kind)
+        Ok((kind, thread))
+    }
+
+    /// Ends the running Disassemble goal because its feed left the thread's pitch (the
+    /// caller has switched the spindle off), holding the tool where it is. The result says
+    /// `FeedMismatch`, unless the primitive had already failed and was releasing the
+    /// spindle's torque when it happened (a seized bolt, a cam-out it had felt): then that
+    /// earlier reason. Only the label can come from the primitive: the stop does not.
+    pub(crate) fn stop_feed(&mut self, t: &Tick) -> Option<PrimitiveResult> {
+        let earlier = match self.active {
+            Some(a) if a.kind == PrimitiveKind::Disassemble => self.disassemble.decided_failure(),
+            _ => None,
+        };
+        self.abort(t, earlier.unwrap_or(PrimitiveOutcome::FeedMismatch))
     }
 
     /// Ends the running goal with `outcome` (a safety stop, a shutdown) and holds the tool
@@ -190,7 +230,7 @@ impl PrimitiveRunner {
         if let Some(goal) = goal {
             let previous = self.active;
             match self.begin(goal, t) {
-                Ok(kind) => {
+                Ok((kind, thread)) => {
                     if let Some(a) = previous {
                         results[0] = Some(result(&a, t.tick, PrimitiveOutcome::Preempted));
                     }
@@ -198,6 +238,7 @@ impl PrimitiveRunner {
                     self.active = Some(Active {
                         goal_id: goal.goal_id,
                         kind,
+                        thread,
                         started: t.tick,
                         deadline: t.tick.saturating_add(timeout),
                         max_spindle_torque: 0.0,
@@ -220,7 +261,12 @@ impl PrimitiveRunner {
             }
         }
         let mut feedback = None;
-        let kind = self.active.map(|a| a.kind);
+        let stepped = self.active.map(|a| Stepped {
+            kind: a.kind,
+            goal_id: a.goal_id,
+            started: a.started,
+            thread: a.thread,
+        });
         let action = match self.active {
             Some(mut a) => {
                 let (action, progress) = match a.kind {
@@ -301,7 +347,7 @@ impl PrimitiveRunner {
         self.last = Some(action);
         Output {
             request,
-            kind,
+            goal: stepped,
             results,
             feedback,
         }
