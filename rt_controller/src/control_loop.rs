@@ -1,10 +1,14 @@
 //! The loop: wake on each `RobotState`, answer with the `JointCommand` of the same tick.
 //!
 //! Driven purely by the arrival of state, so it cannot tell a lock-step simulator from a
-//! robot driver on its own clock. Each tick it also takes the newest belief from perception
-//! and at most one new primitive goal, and publishes the goal's feedback and result before
-//! the command, so a robot side that holds its next tick for the planner (lock-step) sees the
-//! result when the command arrives.
+//! robot driver on its own clock. A loop that fell behind a robot side on its own clock finds
+//! several states waiting: it answers only the newest (a command for a tick that is already
+//! past helps nobody), counts the others (`skipped_states`), and tells the safety layer how
+//! many of them repeated an old tick, so its stale-stream limits count every state the robot
+//! side sent. In lock-step only one state is ever waiting. Each tick it also takes the newest
+//! belief from perception and at most one new primitive goal, and publishes the goal's
+//! feedback and result before the command, so a robot side that holds its next tick for the
+//! planner (lock-step) sees the result when the command arrives.
 
 use std::time::Duration;
 
@@ -30,6 +34,28 @@ fn take_beliefs(
         controller.observe(&b);
     }
     Ok(())
+}
+
+/// The states waiting behind `first` (the oldest, already taken): the newest of them all,
+/// how many were skipped for it, and how many of those skipped did not advance the tick past
+/// `answered` (the last tick answered) or a state before them.
+fn newest_state(
+    rx: &services::Receiver<shared_types::RobotState>,
+    first: shared_types::RobotState,
+    answered: Option<u64>,
+) -> Result<(shared_types::RobotState, u64, u32), services::RecvError> {
+    let (mut newest, mut skipped, mut stale) = (first, 0u64, 0u32);
+    let mut seen = answered;
+    while let Some(next) = rx.try_recv()? {
+        let tick = newest.header.tick;
+        if seen.is_some_and(|t| tick <= t) {
+            stale = stale.saturating_add(1);
+        }
+        seen = Some(seen.map_or(tick, |t| t.max(tick)));
+        skipped += 1;
+        newest = next;
+    }
+    Ok((newest, skipped, stale))
 }
 
 /// Runs the control loop until the episode ends, a stop is requested, or the robot side is
@@ -62,6 +88,7 @@ pub fn run(
     let mut ticks = 0u64;
     let mut last_tick = None;
     let mut out_of_order = 0u64;
+    let mut skipped_states = 0u64;
     let (mut goals, mut results) = (0u64, 0u64);
     let mut deadline_misses = 0u64;
     let mut goal_hash = services::metrics::StreamHash::default();
@@ -69,7 +96,15 @@ pub fn run(
 
     let result: Result<(), BodyError> = loop {
         match state_rx.recv_timeout(WAIT_SLICE) {
-            Ok(Some(state)) => {
+            Ok(Some(first)) => {
+                let state = match newest_state(&state_rx, first, last_tick) {
+                    Ok((newest, skipped, stale)) => {
+                        skipped_states += skipped;
+                        controller.skipped_stale(stale);
+                        newest
+                    }
+                    Err(e) => break Err(e.into()),
+                };
                 // Another arm than the one modelled: no command, the robot side brakes.
                 if let Err(e) = arm.check(&state.arm) {
                     break Err(e.into());
@@ -140,6 +175,7 @@ pub fn run(
     let r = &mut ctx.report;
     r.count("ticks", ticks);
     r.count("out_of_order_states", out_of_order);
+    r.count("skipped_states", skipped_states);
     r.count("deadline_misses", deadline_misses);
     r.count("goals", goals);
     r.count("goal_hash", goal_hash.value());

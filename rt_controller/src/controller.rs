@@ -137,6 +137,12 @@ impl Controller {
         }
     }
 
+    /// `states` states arrived that were skipped without an answer (the loop answers the
+    /// newest waiting) and repeated an old tick: the safety layer counts them as stale.
+    pub fn skipped_stale(&mut self, states: u32) {
+        self.safety.skipped_stale(states);
+    }
+
     /// The safety layer (its interventions and fault are reported).
     pub fn safety(&self) -> &SafetyLayer {
         &self.safety

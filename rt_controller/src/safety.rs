@@ -302,6 +302,14 @@ impl SafetyLayer {
         self.feed_peak
     }
 
+    /// Counts `states` robot states that repeated an old tick but were never filtered (a loop
+    /// that fell behind answers only the newest state waiting) towards the stale-stream
+    /// limits, as if each had been: the next filtered state, if stale too, is judged with
+    /// them. A fresh one clears them as it clears any stale count.
+    pub fn skipped_stale(&mut self, states: u32) {
+        self.stale = self.stale.saturating_add(states);
+    }
+
     /// Clears a latched fault (an operator's decision, never automatic).
     pub fn reset(&mut self) {
         self.fault = None;
@@ -794,5 +802,26 @@ mod tests {
             out.tau, G,
             "a damper on a velocity from the past is a constant push"
         );
+    }
+
+    #[test]
+    fn skipped_states_that_repeated_an_old_tick_count_towards_the_stale_limits() {
+        let mut s = layer();
+        let first = s.filter(&state(5), &request(5, 3.0), &G, &TIP, SpindleDuty::Off);
+        // Two repeats of tick 5 were skipped; the third one answered makes three: a hold.
+        s.skipped_stale(2);
+        let out = s.filter(&state(5), &request(5, 50.0), &G, &TIP, SpindleDuty::Off);
+        assert_eq!(out.tau, first.tau);
+        assert_eq!(s.interventions().stale_holds, 1);
+        // Skipped repeats up to the stop limit: the next stale state stops the arm.
+        s.skipped_stale(STOP_AFTER_STALE);
+        s.filter(&state(5), &request(5, 50.0), &G, &TIP, SpindleDuty::Off);
+        assert_eq!(s.fault(), Some(Fault::StaleState));
+        // A fresh state after skipped repeats is fresh.
+        let mut s = layer();
+        s.filter(&state(5), &request(5, 3.0), &G, &TIP, SpindleDuty::Off);
+        s.skipped_stale(10);
+        s.filter(&state(6), &request(6, 3.0), &G, &TIP, SpindleDuty::Off);
+        assert_eq!((s.fault(), s.interventions().stale_holds), (None, 0));
     }
 }
