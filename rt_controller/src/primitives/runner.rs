@@ -22,7 +22,7 @@ use super::mate::Mate;
 use super::push::Push;
 use super::{Action, Progress, Tick, isometry};
 use crate::impedance::{CartesianImpedance, ImpedanceGains, TaskTarget};
-use crate::safety::SpindleDuty;
+use crate::safety::Thread;
 use robot_model::{JointVector, LinkPoses, RobotModel};
 
 /// Ticks between feedback messages of the running goal.
@@ -33,18 +33,35 @@ pub const FEEDBACK_EVERY: u64 = 10;
 struct Active {
     goal_id: u64,
     kind: PrimitiveKind,
+    /// The thread of a Disassemble goal, from its parameters.
+    thread: Option<Thread>,
     started: u64,
     deadline: u64,
     max_spindle_torque: f64,
 }
 
+/// The goal whose primitive made a tick's request, as the runner (not the primitive) knows
+/// it: what the safety duty is derived from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Stepped {
+    /// Its kind.
+    pub kind: PrimitiveKind,
+    /// Its id.
+    pub goal_id: u64,
+    /// The tick it started on (with the id, what tells one goal from the next).
+    pub started: u64,
+    /// Its thread, if it is a Disassemble goal.
+    pub thread: Option<Thread>,
+}
+
 /// What the runner produced this tick.
 #[derive(Debug, Clone, Copy)]
-pub struct Output {
+pub(crate) struct Output {
     /// The command to pass through the safety layer.
     pub request: JointCommand,
-    /// The duty it runs under.
-    pub duty: SpindleDuty,
+    /// The goal whose primitive made the request (it may have ended on this tick); `None`
+    /// between goals, when the runner holds the pose.
+    pub goal: Option<Stepped>,
     /// Goals that ended this tick (a preempted or refused one and the running one at most).
     pub results: [Option<PrimitiveResult>; 2],
     /// Progress of the running goal, every [`FEEDBACK_EVERY`] ticks.
@@ -52,6 +69,25 @@ pub struct Output {
 }
 
 /// Runs primitive goals.
+///
+/// What the runner asks for has not been through the safety layer, so outside this crate
+/// only [`crate::controller::Controller::tick`] turns it into a command:
+///
+/// ```compile_fail,E0624
+/// use robot_model::{JointVector, LinkPoses, RobotModel};
+/// use rt_controller::primitives::Tick;
+/// use rt_controller::primitives::runner::PrimitiveRunner;
+///
+/// fn unfiltered(
+///     runner: &mut PrimitiveRunner,
+///     t: &Tick,
+///     model: &RobotModel,
+///     poses: &LinkPoses,
+///     q: &JointVector,
+/// ) {
+///     let _ = runner.tick(t, None, model, poses, q, q);
+/// }
+/// ```
 #[derive(Debug, Clone)]
 pub struct PrimitiveRunner {
     approach: Approach,
@@ -63,6 +99,10 @@ pub struct PrimitiveRunner {
     law: CartesianImpedance,
     /// The action of the last tick; between goals it is repeated (the pose being held).
     last: Option<Action>,
+    /// A deliberately wrong primitive: rewrites what the running one returned, so tests can
+    /// show that nothing a primitive says about itself loosens a limit.
+    #[cfg(test)]
+    pub(crate) forge: Option<fn(PrimitiveKind, &mut Action, &mut Progress)>,
 }
 
 fn result(a: &Active, tick: u64, outcome: PrimitiveOutcome) -> PrimitiveResult {
@@ -82,7 +122,7 @@ fn result(a: &Active, tick: u64, outcome: PrimitiveOutcome) -> PrimitiveResult {
 impl PrimitiveRunner {
     /// A runner holding the pose of the first state it sees, with the arm's redundancy kept
     /// near `posture`.
-    pub fn new(posture: JointVector) -> Self {
+    pub(crate) fn new(posture: JointVector) -> Self {
         Self {
             approach: Approach::default(),
             mate: Mate::default(),
@@ -92,11 +132,13 @@ impl PrimitiveRunner {
             active: None,
             law: CartesianImpedance::new(ImpedanceGains::default(), posture),
             last: None,
+            #[cfg(test)]
+            forge: None,
         }
     }
 
     /// Keeps the arm's redundancy near `posture` from now on.
-    pub fn set_posture(&mut self, posture: JointVector) {
+    pub(crate) fn set_posture(&mut self, posture: JointVector) {
         self.law.posture = posture;
     }
 
@@ -105,7 +147,12 @@ impl PrimitiveRunner {
         self.active.map(|a| (a.kind, a.goal_id))
     }
 
-    fn begin(&mut self, goal: &PrimitiveGoal, t: &Tick) -> Result<PrimitiveKind, GoalError> {
+    /// Starts `goal`'s primitive: its kind, and its thread if it unscrews one.
+    fn begin(
+        &mut self,
+        goal: &PrimitiveGoal,
+        t: &Tick,
+    ) -> Result<(PrimitiveKind, Option<Thread>), GoalError> {
         let kind = goal.kind().map_err(|_| GoalError::Kind)?;
         let bolt = isometry(&goal.target);
         // Primitives start from the pose being held, not the measured one: the held target's
@@ -116,6 +163,7 @@ impl PrimitiveRunner {
         {
             return Err(GoalError::Target);
         }
+        let mut thread = None;
         match kind {
             PrimitiveKind::Approach => {
                 let p = ApproachParams::decode(&goal.params)?;
@@ -136,14 +184,31 @@ impl PrimitiveRunner {
             PrimitiveKind::Disassemble => {
                 let p = DisassembleParams::decode(&goal.params)?;
                 self.disassemble.start(t, &from, p);
+                thread = Some(Thread {
+                    pitch_m: p.pitch_m,
+                    length_m: p.thread_length_m,
+                });
             }
         }
-        Ok(kind)
+        Ok((kind, thread))
+    }
+
+    /// Ends the running Disassemble goal because its feed left the thread's pitch (the
+    /// caller has switched the spindle off), holding the tool where it is. The result says
+    /// `FeedMismatch`, unless the primitive had already failed and was releasing the
+    /// spindle's torque when it happened (a seized bolt, a cam-out it had felt): then that
+    /// earlier reason. Only the label can come from the primitive: the stop does not.
+    pub(crate) fn stop_feed(&mut self, t: &Tick) -> Option<PrimitiveResult> {
+        let earlier = match self.active {
+            Some(a) if a.kind == PrimitiveKind::Disassemble => self.disassemble.decided_failure(),
+            _ => None,
+        };
+        self.abort(t, earlier.unwrap_or(PrimitiveOutcome::FeedMismatch))
     }
 
     /// Ends the running goal with `outcome` (a safety stop, a shutdown) and holds the tool
     /// where it is.
-    pub fn abort(&mut self, t: &Tick, outcome: PrimitiveOutcome) -> Option<PrimitiveResult> {
+    pub(crate) fn abort(&mut self, t: &Tick, outcome: PrimitiveOutcome) -> Option<PrimitiveResult> {
         let a = self.active.take()?;
         self.last = Some(Action::hold(TaskTarget::hold(t.tool)));
         self.law.reset_integral();
@@ -151,8 +216,8 @@ impl PrimitiveRunner {
     }
 
     /// One tick: starts `goal` if one arrived, steps the running goal or holds, and returns
-    /// the joint command request (not yet through the safety layer).
-    pub fn tick(
+    /// the joint command request (not yet through the safety layer, hence not public).
+    pub(crate) fn tick(
         &mut self,
         t: &Tick,
         goal: Option<&PrimitiveGoal>,
@@ -165,7 +230,7 @@ impl PrimitiveRunner {
         if let Some(goal) = goal {
             let previous = self.active;
             match self.begin(goal, t) {
-                Ok(kind) => {
+                Ok((kind, thread)) => {
                     if let Some(a) = previous {
                         results[0] = Some(result(&a, t.tick, PrimitiveOutcome::Preempted));
                     }
@@ -173,6 +238,7 @@ impl PrimitiveRunner {
                     self.active = Some(Active {
                         goal_id: goal.goal_id,
                         kind,
+                        thread,
                         started: t.tick,
                         deadline: t.tick.saturating_add(timeout),
                         max_spindle_torque: 0.0,
@@ -195,6 +261,12 @@ impl PrimitiveRunner {
             }
         }
         let mut feedback = None;
+        let stepped = self.active.map(|a| Stepped {
+            kind: a.kind,
+            goal_id: a.goal_id,
+            started: a.started,
+            thread: a.thread,
+        });
         let action = match self.active {
             Some(mut a) => {
                 let (action, progress) = match a.kind {
@@ -203,6 +275,14 @@ impl PrimitiveRunner {
                     PrimitiveKind::Push => self.push.step(t),
                     PrimitiveKind::Insert => self.insert.step(t),
                     PrimitiveKind::Disassemble => self.disassemble.step(t),
+                };
+                #[cfg(test)]
+                let (action, progress) = {
+                    let (mut action, mut progress) = (action, progress);
+                    if let Some(forge) = self.forge {
+                        forge(a.kind, &mut action, &mut progress);
+                    }
+                    (action, progress)
                 };
                 a.max_spindle_torque = a.max_spindle_torque.max(t.state.spindle_torque.abs());
                 let progress = if t.tick >= a.deadline {
@@ -226,7 +306,6 @@ impl PrimitiveRunner {
                             h.target.velocity = nalgebra::Vector6::zeros();
                             h.spindle_mode = SpindleMode::Off;
                             h.spindle_setpoint = 0.0;
-                            h.duty = SpindleDuty::Normal;
                             h
                         } else {
                             self.law.reset_integral();
@@ -268,7 +347,7 @@ impl PrimitiveRunner {
         self.last = Some(action);
         Output {
             request,
-            duty: action.duty,
+            goal: stepped,
             results,
             feedback,
         }
