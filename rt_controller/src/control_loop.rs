@@ -66,7 +66,9 @@ pub fn run(
     arm: shared_types::ArmId,
     peer_timeout: Duration,
     startup: Duration,
+    inject: Option<services::inject::Injection>,
 ) -> Result<(), BodyError> {
+    let effort: [f64; shared_types::NUM_JOINTS] = model.limits().effort.into();
     let p = &ctx.participant;
     // Goals and beliefs may come later (or never, without a planner): not waited for.
     let goal_rx = p.receiver(&topics::PRIMITIVE_GOAL)?;
@@ -150,7 +152,8 @@ pub fn run(
                 {
                     break Err(e.into());
                 }
-                if let Err(e) = cmd_tx.send(&out.command) {
+                let command = crate::inject::corrupt(out.command, inject, &effort);
+                if let Err(e) = cmd_tx.send(&command) {
                     break Err(e.into());
                 }
                 // From the state's publication to our command's: what the robot side waited.
@@ -178,6 +181,7 @@ pub fn run(
     r.count("skipped_states", skipped_states);
     r.count("deadline_misses", deadline_misses);
     r.count("goals", goals);
+    r.count("refused_beliefs", controller.refused_beliefs());
     r.count("goal_hash", goal_hash.value());
     r.count("results", results);
     let safety = controller.safety();

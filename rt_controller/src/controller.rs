@@ -48,6 +48,8 @@ pub struct Controller {
     /// is used from the next tick on, whatever the timing.
     beliefs: [Option<PredicateBelief>; 2],
     started: bool,
+    /// Beliefs dropped by [`PredicateBelief::check`].
+    refused_beliefs: u64,
 }
 
 impl Controller {
@@ -63,12 +65,23 @@ impl Controller {
             history: PoseHistory::default(),
             beliefs: [None, None],
             started: false,
+            refused_beliefs: 0,
         }
+    }
+
+    /// Beliefs refused so far (not probabilities, or not finite).
+    pub fn refused_beliefs(&self) -> u64 {
+        self.refused_beliefs
     }
 
     /// Takes a belief from perception; primitives see the newest one about a frame before
     /// the tick they answer.
     pub fn observe(&mut self, belief: &PredicateBelief) {
+        // A belief that is no probability or not finite never steers a primitive.
+        if belief.check().is_err() {
+            self.refused_beliefs += 1;
+            return;
+        }
         match self.beliefs[0] {
             Some(b) if belief.header.tick < b.header.tick => {}
             Some(b) if belief.header.tick == b.header.tick => self.beliefs[0] = Some(*belief),

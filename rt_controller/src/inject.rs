@@ -51,7 +51,10 @@ mod tests {
         let at = |s: &str| Some(s.parse::<Injection>().unwrap());
         assert!(corrupt(cmd(7), at("nan-command@7"), &effort).tau[0].is_nan());
         assert_eq!(corrupt(cmd(8), at("nan-command@7"), &effort), cmd(8));
-        assert_eq!(corrupt(cmd(7), at("huge-command@7"), &effort).tau[1], 1000.0);
+        assert_eq!(
+            corrupt(cmd(7), at("huge-command@7"), &effort).tau[1],
+            1000.0
+        );
         let burst = at("stale-commands@10");
         assert_eq!(corrupt(cmd(9), burst, &effort).header.tick, 9);
         assert_eq!(corrupt(cmd(10), burst, &effort).header.tick, 7);

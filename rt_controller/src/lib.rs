@@ -4,6 +4,7 @@
 pub mod control_loop;
 pub mod controller;
 pub mod impedance;
+pub mod inject;
 pub mod primitives;
 pub mod safety;
 pub mod trajectory;

@@ -58,15 +58,23 @@ fn main() -> ExitCode {
         tracing::info!("arm {}", arm.summary());
         let model = robot_model::RobotModel::from_arm(&arm, Some(&cli.tip))?;
         let id = shared_types::ArmId::new(arm.digest, arm.dof as u32, &arm.robot.name);
-        Ok((model, id))
+        let inject = cli.common.injection("rt_controller")?;
+        Ok((model, id, inject))
     };
     services::process::serve(
         "rt_controller",
         "rt_controller",
         &cli.common,
         load,
-        |ctx, (model, id)| {
-            rt_controller::control_loop::run(ctx, &model, id, cli.common.peer_timeout(), startup)
+        |ctx, (model, id, inject)| {
+            rt_controller::control_loop::run(
+                ctx,
+                &model,
+                id,
+                cli.common.peer_timeout(),
+                startup,
+                inject,
+            )
         },
     )
 }
