@@ -365,13 +365,13 @@ impl SafetyLayer {
             }
         }
 
-        // The rate limit steps from what was sent last, whichever path sent it: a stop, a
-        // hold or a filtered request.
         for (last, g) in self.last_gravity.iter_mut().zip(gravity) {
             if g.is_finite() {
                 *last = *g;
             }
         }
+        // The rate limit steps from what was sent last, whichever path sent it: a stop, a
+        // hold or a filtered request.
         if self.fault.is_some() {
             self.counts.stopped_ticks += 1;
             let stop = self.controlled_stop(state, fresh, tick);
