@@ -38,22 +38,13 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    let cfg = match cli.episode.config(
+    let cfg = match cli.episode.config_for(
+        &cli.common,
         cell.episode.duration_s,
         cell.camera_period_ticks(),
         0,
-        cli.common.peer_timeout(),
     ) {
-        Ok(mut cfg) => match cli.common.injection(services::inject::ROBOT_SIDE) {
-            Ok(inject) => {
-                cfg.inject = inject;
-                cfg
-            }
-            Err(e) => {
-                eprintln!("robot_driver: {e}");
-                return ExitCode::from(2);
-            }
-        },
+        Ok(cfg) => cfg,
         Err(e) => {
             eprintln!("robot_driver: {e}");
             return ExitCode::from(2);

@@ -72,6 +72,25 @@ pub struct EpisodeArgs {
 }
 
 impl EpisodeArgs {
+    /// [`config`](Self::config) with the peer timeout and the robot side's injection (if
+    /// any) from the process flags `common`.
+    pub fn config_for(
+        &self,
+        common: &services::ProcessArgs,
+        default_duration_s: f64,
+        camera_period_ticks: u64,
+        seed: u64,
+    ) -> Result<EpisodeConfig, String> {
+        let mut cfg = self.config(
+            default_duration_s,
+            camera_period_ticks,
+            seed,
+            common.peer_timeout(),
+        )?;
+        cfg.inject = common.injection(services::inject::ROBOT_SIDE)?;
+        Ok(cfg)
+    }
+
     /// The episode these flags describe; `default_duration_s` where `--duration-s` is not
     /// given. The error is one line for the user.
     pub fn config(

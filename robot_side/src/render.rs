@@ -517,6 +517,8 @@ mod tests {
             peer_timeout: Duration::from_secs(2),
             planner_timeout: Duration::from_secs(2),
             startup_timeout: Duration::from_secs(2),
+            fail_at_tick: None,
+            inject: None,
             render_cpus: None,
         }
     }

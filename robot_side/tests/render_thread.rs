@@ -105,6 +105,8 @@ fn run(test: &str, ticks: u64, fail_at: Option<u64>) -> (Result<(), BodyError>, 
         peer_timeout: Duration::from_secs(2),
         planner_timeout: Duration::from_secs(2),
         startup_timeout: Duration::from_secs(5),
+        fail_at_tick: None,
+        inject: None,
         render_cpus: None,
     };
     let mut arm = StillArm { tick: 0, fail_at };

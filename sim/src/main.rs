@@ -233,22 +233,13 @@ fn run_process(cli: RunArgs) -> ExitCode {
             return ExitCode::from(2);
         }
     }
-    let cfg = match cli.episode.config(
+    let cfg = match cli.episode.config_for(
+        &cli.common,
         scenario.episode.duration_s,
         scenario.camera_period_ticks(),
         cli.seed,
-        cli.common.peer_timeout(),
     ) {
-        Ok(mut cfg) => match cli.common.injection(services::inject::ROBOT_SIDE) {
-            Ok(inject) => {
-                cfg.inject = inject;
-                cfg
-            }
-            Err(e) => {
-                eprintln!("sim: {e}");
-                return ExitCode::from(2);
-            }
-        },
+        Ok(cfg) => cfg,
         Err(e) => {
             eprintln!("sim: {e}");
             return ExitCode::from(2);

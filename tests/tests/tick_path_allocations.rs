@@ -189,6 +189,8 @@ fn camera_ticks_allocations<H: RobotHardware>(hw: &mut H, test: &str) -> u64 {
         peer_timeout: Duration::from_secs(2),
         planner_timeout: Duration::from_secs(2),
         startup_timeout: Duration::from_secs(10),
+        fail_at_tick: None,
+        inject: None,
         render_cpus: None,
     };
     let cameras = hw.cameras().unwrap();

@@ -223,17 +223,7 @@ pub fn command(args: &RtCheckArgs) -> Result<ExitCode> {
         .ok_or_else(|| anyhow!("the set ran ({outcome}) but '{robot_side}' wrote no report"))?;
     let figures = loop_figures(report)?;
     if let Some(path) = &args.profile {
-        let profile = RunProfile {
-            instance: instance.as_str(),
-            launch: &launch.source,
-            outcome: outcome.clone(),
-            wall_s: result.wall.as_secs_f64(),
-            machine: &machine,
-            latency: summary::hops(&result.reports),
-            processes: &result.reports,
-        };
-        std::fs::write(path, serde_json::to_string_pretty(&profile)?)
-            .with_context(|| format!("writing {}", path.display()))?;
+        RunProfile::of(instance.as_str(), &launch.source, &result, &machine).write(path)?;
     }
     let check = RtCheck {
         p99_ratio: figures.lateness.p99_us / reference.lateness.p99_us.max(1.0),

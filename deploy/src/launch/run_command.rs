@@ -131,17 +131,7 @@ pub fn run(args: &RunArgs) -> Result<ExitCode> {
         println!("{}", summary::render(&result, &machine));
     }
     if let Some(path) = &args.profile {
-        let profile = RunProfile {
-            instance: instance.as_str(),
-            launch: &launch.source,
-            outcome: summary::outcome_text(&result.outcome),
-            wall_s: result.wall.as_secs_f64(),
-            machine: &machine,
-            latency: summary::hops(&result.reports),
-            processes: &result.reports,
-        };
-        std::fs::write(path, serde_json::to_string_pretty(&profile)?)
-            .with_context(|| format!("writing {}", path.display()))?;
+        RunProfile::of(instance.as_str(), &launch.source, &result, &machine).write(path)?;
         println!("profile written to {}", path.display());
     }
     Ok(match result.outcome {

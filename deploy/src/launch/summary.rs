@@ -41,6 +41,33 @@ pub struct RunProfile<'a> {
     pub processes: &'a [ProcessReport],
 }
 
+impl<'a> RunProfile<'a> {
+    /// The profile of `result`, the run of `launch` (its source) as `instance` on `machine`.
+    pub fn of(
+        instance: &'a str,
+        launch: &'a str,
+        result: &'a RunResult,
+        machine: &'a Machine,
+    ) -> Self {
+        Self {
+            instance,
+            launch,
+            outcome: outcome_text(&result.outcome),
+            wall_s: result.wall.as_secs_f64(),
+            machine,
+            latency: hops(&result.reports),
+            processes: &result.reports,
+        }
+    }
+
+    /// Writes it to `path` as JSON.
+    pub fn write(&self, path: &std::path::Path) -> anyhow::Result<()> {
+        use anyhow::Context as _;
+        std::fs::write(path, serde_json::to_string_pretty(self)?)
+            .with_context(|| format!("writing {}", path.display()))
+    }
+}
+
 /// Every latency histogram of the run, in flow order.
 pub fn hops(reports: &[ProcessReport]) -> Vec<LatencySummary> {
     let mut all: Vec<LatencySummary> = reports

@@ -203,13 +203,19 @@ fn run_trial(
         .and_then(|r| r.counters.get("ticks").copied());
     let reached = match t.fault {
         Fault::Kill(_) | Fault::Pause(_, _) => struck.at_tick.is_some(),
-        // A killed robot side writes no report: then the tick was reached if it was seen.
+        // The state of tick K goes out once K ticks are stepped. A killed robot side writes
+        // no report: then the tick was reached if it was seen.
         Fault::Inject(_) => robot_ticks
             .or(struck.last_tick)
-            .is_some_and(|ticks| ticks > t.tick),
+            .is_some_and(|ticks| ticks >= t.tick),
     };
+    let braked_before = reports
+        .get(&launch.run.ends_with)
+        .and_then(|r| r.counters.get("braked_at_tick").copied())
+        .is_some_and(|at| at < t.tick);
     let seen = verdict::Observed {
         outcome: result.outcome.clone(),
+        braked_before,
         reports,
         logs,
         reached,

@@ -137,6 +137,9 @@ pub struct Observed {
     pub logs: BTreeMap<String, String>,
     /// The fault took effect (struck, or its tick was reached).
     pub reached: bool,
+    /// The robot side had braked (missed commands) before the fault's tick: commands that
+    /// came after were never applied, so it had nothing to refuse.
+    pub braked_before: bool,
     /// The trial ran past its bound.
     pub hung: bool,
     /// Wall time, s.
@@ -196,6 +199,7 @@ pub fn as_expected(expect: Expect, seen: &Observed) -> Result<(), String> {
         Expect::HoldThenBrake => seen.counter("sim", "braked") == Some(1),
         Expect::Refused { process, counter } => {
             seen.counter(process, counter).is_some_and(|n| n >= 1)
+                || (process == "sim" && seen.braked_before)
         }
         Expect::SafetyStop => seen
             .counter("rt_controller", "safety_faults")
@@ -254,6 +258,7 @@ mod tests {
             reports: BTreeMap::new(),
             logs: BTreeMap::new(),
             reached: true,
+            braked_before: false,
             hung: false,
             wall_s: 3.0,
             leftovers: String::new(),
