@@ -92,6 +92,11 @@ impl Window<'_> {
                 self.watch.stale();
             } else if cmd.header.stamp_ns > deadline_ns {
                 self.counts.late_commands += 1;
+                // Never applied, but a bad one is still counted as refused: the report says
+                // what the controller sent, whenever it came.
+                if !cmd.is_finite() || cmd.mode().is_err() {
+                    self.counts.refused_commands += 1;
+                }
             } else {
                 answer.record_ns(cmd.header.stamp_ns.saturating_sub(sent_at));
                 fresh = Some(cmd);
