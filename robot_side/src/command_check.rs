@@ -32,13 +32,22 @@ pub enum Checked {
     Refused(Refusal),
 }
 
-/// Checks `cmd` against the drives' torque limits `limits` (Nm, positive).
-pub fn check(cmd: &JointCommand, limits: &[f64; NUM_JOINTS]) -> Checked {
+/// Why `cmd` must not reach the drives, if it must not: the refusal half of [`check`], for
+/// a command that is judged but never applied (one that came late).
+pub fn refusal(cmd: &JointCommand) -> Option<Refusal> {
     if !cmd.is_finite() {
-        return Checked::Refused(Refusal::NonFinite);
+        return Some(Refusal::NonFinite);
     }
     if cmd.mode().is_err() {
-        return Checked::Refused(Refusal::UnknownSpindleMode(cmd.spindle_mode));
+        return Some(Refusal::UnknownSpindleMode(cmd.spindle_mode));
+    }
+    None
+}
+
+/// Checks `cmd` against the drives' torque limits `limits` (Nm, positive).
+pub fn check(cmd: &JointCommand, limits: &[f64; NUM_JOINTS]) -> Checked {
+    if let Some(r) = refusal(cmd) {
+        return Checked::Refused(r);
     }
     let mut out = *cmd;
     let mut saturated = false;

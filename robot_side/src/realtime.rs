@@ -23,8 +23,7 @@
 //! wake-up that finds a stop requested, closes with the brake instead of a command, and the
 //! state that follows (the episode's last) says `BRAKED`; after an error the hardware is
 //! braked and stepped once more (where it still steps), and one last braked state is
-//! published if the bus still takes it. Only then
-//! is the end announced.
+//! published if the bus still takes it. Only then is the end announced.
 //!
 //! [`command_check`]: crate::command_check
 
@@ -36,7 +35,7 @@ use services::inject::InjectKind;
 use services::process::{BodyError, ProcessContext};
 use shared_types::{JointCommand, SimControlKind, robot_status};
 
-use crate::command_check::{Checked, check};
+use crate::command_check::{Checked, check, refusal};
 use crate::command_watch::{Action, BRAKE_AFTER_MISSES, CommandWatch};
 use crate::episode::EpisodeConfig;
 use crate::fault::{Faults, InjectedFault};
@@ -94,7 +93,7 @@ impl Window<'_> {
                 self.counts.late_commands += 1;
                 // Never applied, but a bad one is still counted as refused: the report says
                 // what the controller sent, whenever it came.
-                if !cmd.is_finite() || cmd.mode().is_err() {
+                if refusal(&cmd).is_some() {
                     self.counts.refused_commands += 1;
                 }
             } else {

@@ -150,12 +150,14 @@ pub fn failed_dir(out: &Path, sigma_mm: f64, seed: u64) -> PathBuf {
 /// Copies the files of a failed trial's run directory (`<process>.log`, `<process>.json`)
 /// to [`failed_dir`]; a file that cannot be copied is skipped with a warning, not fatal.
 fn keep_failed(run_dir: &Path, out: &Path, row: &TrialRow) {
-    let to = failed_dir(out, row.sigma_mm, row.seed);
-    if let Err(e) = std::fs::create_dir_all(&to) {
-        tracing::warn!(
-            "cannot keep the logs of a failed trial in {}: {e}",
-            to.display()
-        );
+    keep_logs(run_dir, &failed_dir(out, row.sigma_mm, row.seed));
+}
+
+/// Copies the files of a run directory to `to` (created); best effort: what cannot be
+/// copied is a warning, not fatal. Trials and fault campaigns keep their odd runs with it.
+pub(crate) fn keep_logs(run_dir: &Path, to: &Path) {
+    if let Err(e) = std::fs::create_dir_all(to) {
+        tracing::warn!("cannot keep a run's logs in {}: {e}", to.display());
         return;
     }
     let Ok(entries) = std::fs::read_dir(run_dir) else {

@@ -240,26 +240,13 @@ fn run_trial(
         wall_s,
     };
     if (!row.as_expected || !row.unsafe_reason.is_empty()) && !stop.is_requested() {
-        keep_logs(&dir, &out.join("failed").join(format!("trial-{}", t.index)));
+        crate::experiments::trials::keep_logs(
+            &dir,
+            &out.join("failed").join(format!("trial-{}", t.index)),
+        );
     }
     let _ = std::fs::remove_dir_all(&dir);
     Ok(row)
-}
-
-/// Copies a trial's logs and reports to `to` (best effort: a failure is a warning).
-fn keep_logs(from: &Path, to: &Path) {
-    if let Err(e) = std::fs::create_dir_all(to) {
-        tracing::warn!("cannot keep a trial's logs in {}: {e}", to.display());
-        return;
-    }
-    for f in std::fs::read_dir(from).into_iter().flatten().flatten() {
-        let path = f.path();
-        if let Some(name) = path.file_name()
-            && let Err(e) = std::fs::copy(&path, to.join(name))
-        {
-            tracing::warn!("cannot keep {}: {e}", path.display());
-        }
-    }
 }
 
 /// The rows, appended one by one as trials finish, flushed each time: a campaign that is
