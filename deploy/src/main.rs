@@ -36,6 +36,11 @@ enum Cmd {
     /// and with obstacles, on the same seeds. Writes DIR/report.md (the table), the charts,
     /// DIR/trials.csv with every trial, and each configuration's own output in DIR/<config>/.
     Figure6(SeriesArgs),
+    /// Join the parts of a sweep run with --shard I/N (by `trials` or `figure6`, on many
+    /// machines) into OUT: the trials.csv, summary.json, report.md and charts one machine
+    /// would write. Refuses parts of another experiment or sweep, and names every trial
+    /// missing or run twice by its sigma and seed.
+    Merge(deploy::experiments::merge::MergeArgs),
     /// Play a recording (`run --record FILE`) back through the real controller, perception
     /// and planner, and report whether they sent the recorded commands and decisions
     /// exactly (exit status 0) or where they first differ (exit status 1).
@@ -71,6 +76,7 @@ fn main() -> ExitCode {
         Cmd::Run(args) => run_command::run(&args),
         Cmd::Trials(args) => trials_command::trials(&args),
         Cmd::Figure6(args) => trials_command::figure6(&args),
+        Cmd::Merge(args) => deploy::experiments::merge::command(&args),
         Cmd::Replay(args) => replay::command(&args),
         Cmd::RtCheck(args) => rt_check::command(&args),
         Cmd::Check { files } => Ok(run_command::check(&files)),

@@ -9,6 +9,7 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use services::ShutdownFlag;
 
+use crate::experiments::shard::Shard;
 use crate::experiments::trial_row::{Sweep, TrialsConfig};
 use crate::experiments::trials::{self, TrialsOutcome};
 use crate::experiments::trials_journal;
@@ -30,6 +31,8 @@ pub struct FigureConfig {
     pub out: PathBuf,
     /// Go on with the trials a stopped run left in each configuration's directory.
     pub resume: bool,
+    /// The part of every configuration's sweep to run.
+    pub shard: Shard,
 }
 
 /// What sigma is in each half of the figure: the paper's runs with obstacles place the
@@ -45,43 +48,62 @@ fn sweep(obstacles: bool) -> Sweep {
 /// The methods, in the order of the table's columns.
 const METHODS: [&str; 2] = ["neurosymbolic", "classic"];
 
+/// The four configurations, in the order of the table's columns: (obstacles, method, the
+/// directory of its own output).
+pub fn configurations() -> impl Iterator<Item = (bool, &'static str, String)> {
+    [false, true].into_iter().flat_map(|obstacles| {
+        METHODS.into_iter().map(move |method| {
+            let dir = if obstacles {
+                format!("{method}-obstacles")
+            } else {
+                method.to_string()
+            };
+            (obstacles, method, dir)
+        })
+    })
+}
+
 /// Runs the four configurations and writes `trials.csv`, `summary.json`, `report.md` and
 /// the charts into `cfg.out`; returns the report.
 pub fn run(base: &LaunchFile, cfg: &FigureConfig, stop: &ShutdownFlag) -> Result<String> {
     std::fs::create_dir_all(&cfg.out).with_context(|| format!("creating {}", cfg.out.display()))?;
     let t0 = Instant::now();
     let mut results: Vec<(bool, &str, TrialsOutcome)> = Vec::new();
-    for obstacles in [false, true] {
-        for method in METHODS {
-            let dir = if obstacles {
-                format!("{method}-obstacles")
-            } else {
-                method.to_string()
-            };
-            eprintln!(
-                "figure6: {method}, {} obstacles",
-                if obstacles { "with" } else { "without" }
-            );
-            let outcome = trials::run(
-                base,
-                &TrialsConfig {
-                    method: method.into(),
-                    sigmas_mm: cfg.sigmas_mm.clone(),
-                    obstacles,
-                    sweep: sweep(obstacles),
-                    scenario: if obstacles { "obstacle" } else { "inaccurate" }.into(),
-                    trials: cfg.trials,
-                    seed: cfg.seed,
-                    jobs: cfg.jobs,
-                    out: cfg.out.join(dir),
-                    resume: cfg.resume,
-                },
-                stop,
-            )?;
-            results.push((obstacles, method, outcome));
-        }
+    for (obstacles, method, dir) in configurations() {
+        eprintln!(
+            "figure6: {method}, {} obstacles",
+            if obstacles { "with" } else { "without" }
+        );
+        let outcome = trials::run(
+            base,
+            &TrialsConfig {
+                method: method.into(),
+                sigmas_mm: cfg.sigmas_mm.clone(),
+                obstacles,
+                sweep: sweep(obstacles),
+                scenario: if obstacles { "obstacle" } else { "inaccurate" }.into(),
+                trials: cfg.trials,
+                seed: cfg.seed,
+                jobs: cfg.jobs,
+                out: cfg.out.join(dir),
+                resume: cfg.resume,
+                shard: cfg.shard,
+            },
+            stop,
+        )?;
+        results.push((obstacles, method, outcome));
     }
-    let wall_s = t0.elapsed().as_secs_f64();
+    write_figure(cfg, &results, t0.elapsed().as_secs_f64())
+}
+
+/// Writes what the four configurations' `results` add up to into `cfg.out`: every trial in
+/// `trials.csv`, `summary.json`, the table in `report.md` and the charts; returns the report.
+/// A run of the figure ends with it, and so does a merge of its parts.
+pub fn write_figure(
+    cfg: &FigureConfig,
+    results: &[(bool, &str, TrialsOutcome)],
+    wall_s: f64,
+) -> Result<String> {
     let rows: Vec<_> = results
         .iter()
         .flat_map(|(_, _, o)| o.rows.iter().cloned())
@@ -97,7 +119,7 @@ pub fn run(base: &LaunchFile, cfg: &FigureConfig, stop: &ShutdownFlag) -> Result
     std::fs::write(&path, serde_json::to_string_pretty(&summary)? + "\n")
         .with_context(|| format!("writing {}", path.display()))?;
 
-    let mut text = table(cfg, &results, wall_s);
+    let mut text = table(cfg, results, wall_s);
     for (obstacles, prefix, panels) in [
         (false, "no_obstacles_", "(a) and (c)"),
         (true, "obstacles_", "(b) and (d)"),

@@ -1,6 +1,8 @@
 //! What the results of a run of trials depend on, so `--resume` goes on only with the same
-//! experiment: the method, the sweep, the scenario, the first seed, and a fingerprint of
-//! what the processes run.
+//! experiment and `disasm merge` joins only parts of one: the method, the sweep, the
+//! scenario, the first seed, the part of the sweep (`--shard`), and a fingerprint of what the
+//! processes run. Beside it `run.json` keeps the sweep's points ([`SweepPoints`]), which a
+//! merge needs to know which trials a whole run holds.
 //!
 //! The fingerprint covers the process binaries, the launch file's processes and their
 //! arguments, and every file the launch file or an option names: an argument of a process
@@ -14,7 +16,8 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
 
-use crate::experiments::trial_row::TrialsConfig;
+use crate::experiments::shard::Shard;
+use crate::experiments::trial_row::{Sweep, TrialsConfig};
 use crate::launch::binaries::resolve_binary;
 use crate::launch::launch_file::LaunchFile;
 
@@ -32,6 +35,9 @@ pub struct RunIdentity {
     pub scenario: String,
     /// Seed of trial 0.
     pub seed: u64,
+    /// The part of the sweep the run is (`--shard`); absent in `run.json` for the whole.
+    #[serde(default, skip_serializing_if = "is_whole")]
+    pub shard: Shard,
     /// CRC-32 of the launch file's process list, of every process binary it starts and of
     /// every file it or the scenario names (see the module's opening), hex.
     pub build: String,
@@ -60,6 +66,7 @@ impl RunIdentity {
             sweep: cfg.sweep.describe(),
             scenario: cfg.scenario.clone(),
             seed: cfg.seed,
+            shard: cfg.shard,
             build: format!("{:08x}", crc.finalize()),
         })
     }
@@ -76,6 +83,7 @@ impl RunIdentity {
             ("sweep", self.sweep.clone(), now.sweep.clone()),
             ("scenario", self.scenario.clone(), now.scenario.clone()),
             ("seed", self.seed.to_string(), now.seed.to_string()),
+            ("shard", self.shard.to_string(), now.shard.to_string()),
             (
                 "build (the process binaries, the launch file's processes, or a file they or \
                  --scenario name)",
@@ -87,6 +95,63 @@ impl RunIdentity {
             .into_iter()
             .find(|(_, a, b)| a != b)
             .map(|(name, a, b)| format!("{name}: '{a}' then, '{b}' now"))
+    }
+}
+
+fn is_whole(shard: &Shard) -> bool {
+    shard.is_whole()
+}
+
+/// The points of a sweep and its trials per point: what a whole run of it holds, by which
+/// `disasm merge` finds the trials its parts miss or both ran. Not part of the identity: a
+/// resumed run may ask for more trials per point.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SweepPoints {
+    /// The points, mm, in the order of the report.
+    pub sigmas_mm: Vec<f64>,
+    /// Trials per point.
+    pub trials: usize,
+    /// With obstacles: the coarse pose's error at every point, mm (the sweep is the
+    /// obstacle's placement); none for a sweep of the pose's error.
+    pub pose_sigma_mm: Option<f64>,
+}
+
+impl SweepPoints {
+    /// What sigma is in this sweep.
+    pub fn sweep(&self) -> Sweep {
+        match self.pose_sigma_mm {
+            Some(pose_sigma_mm) => Sweep::Obstacle { pose_sigma_mm },
+            None => Sweep::Pose,
+        }
+    }
+}
+
+/// What `run.json` holds: the identity, and the sweep's points (missing in a `run.json`
+/// written before runs kept them, which can be resumed but not merged).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunRecord {
+    /// What the trials' results depend on.
+    #[serde(flatten)]
+    pub identity: RunIdentity,
+    /// The sweep's points and trials per point.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub points: Option<SweepPoints>,
+}
+
+impl RunRecord {
+    /// The record of `cfg` run on `base` (see [`RunIdentity::of`]).
+    pub fn of(base: &LaunchFile, cfg: &TrialsConfig) -> Result<Self> {
+        Ok(Self {
+            identity: RunIdentity::of(base, cfg)?,
+            points: Some(SweepPoints {
+                sigmas_mm: cfg.sigmas_mm.clone(),
+                trials: cfg.trials,
+                pose_sigma_mm: match cfg.sweep {
+                    Sweep::Pose => None,
+                    Sweep::Obstacle { pose_sigma_mm } => Some(pose_sigma_mm),
+                },
+            }),
+        })
     }
 }
 
@@ -106,7 +171,6 @@ fn named_files(base: &LaunchFile, scenario: &str) -> Vec<PathBuf> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::experiments::trial_row::Sweep;
 
     fn config(scenario: &str) -> TrialsConfig {
         TrialsConfig {
@@ -120,6 +184,7 @@ mod tests {
             jobs: 1,
             out: PathBuf::from("out"),
             resume: false,
+            shard: Shard::WHOLE,
         }
     }
 
@@ -146,6 +211,7 @@ mod tests {
             sweep: "pose".into(),
             scenario: "inaccurate".into(),
             seed: 0,
+            shard: Shard::WHOLE,
             build: "0badf00d".into(),
         };
         assert_eq!(a.difference(&a.clone()), None);

@@ -9,6 +9,8 @@ use std::path::PathBuf;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use shared_types::PrimitiveOutcome;
 
+use crate::experiments::shard::Shard;
+
 /// What to run.
 #[derive(Debug, Clone)]
 pub struct TrialsConfig {
@@ -34,6 +36,8 @@ pub struct TrialsConfig {
     /// Go on with the trials an earlier run of the same experiment left in `out`
     /// ([`crate::experiments::trials_journal`]).
     pub resume: bool,
+    /// The part of the sweep to run ([`Shard::WHOLE`] for all of it).
+    pub shard: Shard,
 }
 
 /// What a point's sigma is the standard deviation of.

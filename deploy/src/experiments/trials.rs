@@ -21,7 +21,7 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use services::{Instance, ShutdownFlag};
 
-use crate::experiments::run_identity::RunIdentity;
+use crate::experiments::run_identity::RunRecord;
 use crate::experiments::trial_row::{FailureReason, TrialRow, TrialsConfig};
 use crate::experiments::trials_journal::{self, Journal};
 use crate::experiments::trials_report::{PointSummary, draw_charts, report, summarise};
@@ -183,12 +183,8 @@ pub fn run(base: &LaunchFile, cfg: &TrialsConfig, stop: &ShutdownFlag) -> Result
         .collect::<Result<Vec<_>>>()?;
     crate::launch::preflight::check_sets(&first_of_each_point)?;
     std::fs::create_dir_all(&cfg.out).with_context(|| format!("creating {}", cfg.out.display()))?;
-    let all: Vec<(f64, u64)> = cfg
-        .sigmas_mm
-        .iter()
-        .flat_map(|&s| (0..cfg.trials).map(move |i| (s, cfg.seed + i as u64)))
-        .collect();
-    let (journal, mut earlier) = Journal::open(&cfg.out, &RunIdentity::of(base, cfg)?, cfg.resume)?;
+    let all = trials_of(cfg);
+    let (journal, mut earlier) = Journal::open(&cfg.out, &RunRecord::of(base, cfg)?, cfg.resume)?;
     let asked: std::collections::HashSet<_> = all
         .iter()
         .map(|&(s, seed)| trials_journal::key(s, seed))
@@ -199,7 +195,7 @@ pub fn run(base: &LaunchFile, cfg: &TrialsConfig, stop: &ShutdownFlag) -> Result
     {
         anyhow::bail!(
             "{}: the earlier run has a trial this one does not ask for (sigma {} mm, seed {}): \
-             resume with the same --sigma-mm and at least as many --trials",
+             resume with the same --sigma-mm, --shard and at least as many --trials",
             cfg.out.join("trials.csv").display(),
             extra.sigma_mm,
             extra.seed
@@ -267,6 +263,12 @@ pub fn run(base: &LaunchFile, cfg: &TrialsConfig, stop: &ShutdownFlag) -> Result
         .collect();
     let path = cfg.out.join("trials.csv");
     trials_journal::write_csv(&path, &rows)?;
+    // The rows as the file holds them (torques and times to three decimals) are what the
+    // figures are of, so a resumed run, a merge of parts (`disasm merge`) and a run in one go
+    // sum up the same numbers.
+    let text =
+        std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
+    let rows = crate::experiments::trials_csv::parse(&path, &text)?;
     if rows.len() < all.len() {
         anyhow::bail!(
             "stopped after {} of {} trials; the finished ones are in {} (--resume goes on with them)",
@@ -276,6 +278,46 @@ pub fn run(base: &LaunchFile, cfg: &TrialsConfig, stop: &ShutdownFlag) -> Result
         );
     }
     let wall_s = t0.elapsed().as_secs_f64();
+    let outcome = write_results(cfg, rows, wall_s, resumed)?;
+    let failed_to_run = outcome
+        .rows
+        .iter()
+        .filter(|r| r.failure_reason == Some(FailureReason::ProcessFailed))
+        .count();
+    if !outcome.rows.is_empty() && failed_to_run == outcome.rows.len() {
+        anyhow::bail!(
+            "every one of the {} trials failed to run (process_failed): nothing was measured; \
+             each trial's logs are in {}",
+            outcome.rows.len(),
+            cfg.out.join("failed").display()
+        );
+    }
+    Ok(outcome)
+}
+
+/// The trials of `cfg`'s part of its sweep, as (sigma, seed), in the order of the points and
+/// seeds: trial `i` of a point runs seed `seed + i`.
+pub fn trials_of(cfg: &TrialsConfig) -> Vec<(f64, u64)> {
+    cfg.sigmas_mm
+        .iter()
+        .flat_map(|&s| {
+            (0..cfg.trials as u64)
+                .filter(|&i| cfg.shard.takes(i))
+                .map(move |i| (s, cfg.seed + i))
+        })
+        .collect()
+}
+
+/// Writes what the finished `rows` of `cfg` add up to into `cfg.out`: `summary.json`,
+/// `report.md` and the charts `success.png` and `steps.png` (`trials.csv` is the journal's).
+/// A run of trials ends with it, and so does a merge of parts (`disasm merge`), so both
+/// write the same files from the same rows.
+pub fn write_results(
+    cfg: &TrialsConfig,
+    rows: Vec<TrialRow>,
+    wall_s: f64,
+    resumed: usize,
+) -> Result<TrialsOutcome> {
     let points: Vec<PointSummary> = cfg
         .sigmas_mm
         .iter()
@@ -286,11 +328,14 @@ pub fn run(base: &LaunchFile, cfg: &TrialsConfig, stop: &ShutdownFlag) -> Result
             )
         })
         .collect();
-    let summary = serde_json::json!({
+    let mut summary = serde_json::json!({
         "method": cfg.method, "obstacles": cfg.obstacles, "sigma": cfg.sweep.describe(),
         "trials": cfg.trials, "resumed_trials": resumed,
         "seed": cfg.seed, "jobs": cfg.jobs, "wall_s": wall_s, "points": points,
     });
+    if !cfg.shard.is_whole() {
+        summary["shard"] = serde_json::json!(cfg.shard.to_string());
+    }
     let path = cfg.out.join("summary.json");
     std::fs::write(&path, serde_json::to_string_pretty(&summary)? + "\n")
         .with_context(|| format!("writing {}", path.display()))?;
@@ -309,18 +354,6 @@ pub fn run(base: &LaunchFile, cfg: &TrialsConfig, stop: &ShutdownFlag) -> Result
     ));
     let path = cfg.out.join("report.md");
     std::fs::write(&path, &text).with_context(|| format!("writing {}", path.display()))?;
-    let failed_to_run = rows
-        .iter()
-        .filter(|r| r.failure_reason == Some(FailureReason::ProcessFailed))
-        .count();
-    if !rows.is_empty() && failed_to_run == rows.len() {
-        anyhow::bail!(
-            "every one of the {} trials failed to run (process_failed): nothing was measured; \
-             each trial's logs are in {}",
-            rows.len(),
-            cfg.out.join("failed").display()
-        );
-    }
     Ok(TrialsOutcome {
         rows,
         points,

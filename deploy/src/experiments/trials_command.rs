@@ -9,6 +9,7 @@ use anyhow::{Context, Result};
 use services::ShutdownFlag;
 
 use crate::experiments::figure6::{self, FigureConfig};
+use crate::experiments::shard::Shard;
 use crate::experiments::trial_row::{Sweep, TrialsConfig};
 use crate::experiments::trials;
 use crate::launch::launch_option::LaunchArgs;
@@ -64,6 +65,11 @@ pub struct SeriesArgs {
     /// finished ones are kept, only the missing ones run.
     #[arg(long)]
     resume: bool,
+    /// Run only part I of N of the sweep (1 <= I <= N): the seeds seed+I-1, seed+I-1+N, ...
+    /// of every point, so N machines (a Slurm array) share a campaign; `disasm merge` joins
+    /// their --out directories into what one machine would write.
+    #[arg(long, value_name = "I/N", default_value = "1/1")]
+    shard: Shard,
 }
 
 impl SeriesArgs {
@@ -121,6 +127,7 @@ pub fn trials(args: &TrialsArgs) -> Result<ExitCode> {
         jobs: points_and_jobs(&series.sigma_mm, series.jobs)?,
         out: series.out.clone(),
         resume: series.resume,
+        shard: series.shard,
     };
     let stop = ShutdownFlag::install().context("installing signal handlers")?;
     let outcome = trials::run(&series.launch_with_arm()?, &cfg, &stop)?;
@@ -142,6 +149,7 @@ pub fn figure6(series: &SeriesArgs) -> Result<ExitCode> {
         jobs: points_and_jobs(&series.sigma_mm, series.jobs)?,
         out: series.out.clone(),
         resume: series.resume,
+        shard: series.shard,
     };
     let stop = ShutdownFlag::install().context("installing signal handlers")?;
     let report = figure6::run(&series.launch_with_arm()?, &cfg, &stop)?;

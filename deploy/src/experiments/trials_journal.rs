@@ -3,15 +3,15 @@
 //! `--resume` goes on from there with the trials still missing.
 //!
 //! A run is only resumed by the same experiment: `DIR/run.json` holds what the trials'
-//! results depend on ([`RunIdentity`]), and a run that differs in any of it is refused with
-//! the field named. The rows are read and written by [`crate::experiments::trials_csv`].
+//! results depend on ([`RunIdentity`](crate::experiments::run_identity::RunIdentity), in a [`RunRecord`] with the sweep's points), and a
+//! run that differs in any of it is refused with the field named. The rows are read and written by [`crate::experiments::trials_csv`].
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 
-use crate::experiments::run_identity::RunIdentity;
+use crate::experiments::run_identity::RunRecord;
 use crate::experiments::trial_row::TrialRow;
 use crate::experiments::trials_csv;
 
@@ -32,10 +32,10 @@ pub struct Journal {
 }
 
 impl Journal {
-    /// Opens `dir`'s journal for `identity`: a new one, or with `resume` the earlier run's,
-    /// whose finished rows it returns (keyed by [`key`]). Without `resume` an earlier run's
-    /// trials are not overwritten: that is an error saying how to go on.
-    pub fn open(dir: &Path, identity: &RunIdentity, resume: bool) -> Result<(Self, Finished)> {
+    /// Opens `dir`'s journal for the run `record` describes: a new one, or with `resume` the
+    /// earlier run's, whose finished rows it returns (keyed by [`key`]). Without `resume` an
+    /// earlier run's trials are not overwritten: that is an error saying how to go on.
+    pub fn open(dir: &Path, record: &RunRecord, resume: bool) -> Result<(Self, Finished)> {
         let path = dir.join("trials.csv");
         let id_path = dir.join("run.json");
         let earlier = match std::fs::read_to_string(&path) {
@@ -57,16 +57,16 @@ impl Journal {
                     id_path.display()
                 )
             })?;
-            let then: RunIdentity = serde_json::from_str(&text)
+            let then: RunRecord = serde_json::from_str(&text)
                 .with_context(|| format!("reading {}", id_path.display()))?;
-            if let Some(diff) = then.difference(identity) {
+            if let Some(diff) = then.identity.difference(&record.identity) {
                 bail!(
                     "{}: the earlier trials are another experiment ({diff}): give another --out",
                     id_path.display()
                 );
             }
         }
-        std::fs::write(&id_path, serde_json::to_string_pretty(identity)? + "\n")
+        std::fs::write(&id_path, serde_json::to_string_pretty(record)? + "\n")
             .with_context(|| format!("writing {}", id_path.display()))?;
         // The journal starts as the earlier rows, whole lines only.
         write_csv(&path, &earlier)?;
@@ -120,9 +120,11 @@ mod tests {
             std::fs::copy(fixture.join(f), dir.join(f)).unwrap();
         }
         let before = std::fs::read_to_string(fixture.join("trials.csv")).unwrap();
-        let identity: RunIdentity =
+        // A run.json from before runs kept their points: resumed all the same.
+        let identity: RunRecord =
             serde_json::from_str(&std::fs::read_to_string(fixture.join("run.json")).unwrap())
                 .unwrap();
+        assert_eq!(identity.points, None);
         let refused = Journal::open(&dir, &identity, false).unwrap_err();
         assert!(refused.to_string().contains("--resume"), "{refused}");
         let (mut journal, done) = Journal::open(&dir, &identity, true).unwrap();
@@ -137,12 +139,17 @@ mod tests {
             after(),
             format!("{before}classic,5,false,12,false,6,no_engagement,0.065,22.430,5.966\n")
         );
-        let other = RunIdentity {
-            method: "neurosymbolic".into(),
-            ..identity
-        };
+        let mut other = identity.clone();
+        other.identity.method = "neurosymbolic".into();
         let refused = Journal::open(&dir, &other, true).unwrap_err().to_string();
         assert!(refused.contains("another experiment (method"), "{refused}");
+        let mut part = identity.clone();
+        part.identity.shard = "2/4".parse().unwrap();
+        let refused = Journal::open(&dir, &part, true).unwrap_err().to_string();
+        assert!(
+            refused.contains("another experiment (shard: '1/1' then, '2/4' now)"),
+            "{refused}"
+        );
         let _ = std::fs::remove_dir_all(&dir);
     }
 }

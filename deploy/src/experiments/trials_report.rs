@@ -85,8 +85,21 @@ pub fn report(
     } else {
         String::new()
     };
+    let part = if cfg.shard.is_whole() {
+        String::new()
+    } else {
+        let first = cfg.seed + cfg.shard.index() as u64 - 1;
+        let step = cfg.shard.count() as u64;
+        format!(
+            " This is part {} of the sweep (`--shard`): seeds {first}, {}, {}, ... of every \
+             point; `disasm merge` joins the parts.",
+            cfg.shard,
+            first + step,
+            first + 2 * step,
+        )
+    };
     let mut out = format!(
-        "# Trials: {} on `{}`, {} obstacles\n\n{}; {} trials per point, seeds {}..{}, {} at a time, {:.0} s wall{earlier}.\n\n",
+        "# Trials: {} on `{}`, {} obstacles\n\n{}; {} trials per point, seeds {}..{}, {} at a time, {:.0} s wall{earlier}.{part}\n\n",
         cfg.method,
         cfg.scenario,
         if cfg.obstacles { "with" } else { "without" },
@@ -269,6 +282,7 @@ mod tests {
             jobs: 2,
             out: dir.clone(),
             resume: true,
+            shard: crate::experiments::shard::Shard::WHOLE,
         };
         let table = |text: &str| -> Vec<String> {
             text.lines()
