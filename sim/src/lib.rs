@@ -19,6 +19,7 @@ pub mod bench;
 pub mod bolt;
 pub mod camera;
 pub mod dataset;
+pub mod drive;
 pub mod mesh;
 pub mod noise;
 pub mod nutrunner;

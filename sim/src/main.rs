@@ -43,6 +43,17 @@ enum Command {
     /// labels (labels.jsonl) and the set's description (meta.json) into a directory; see
     /// `sim::dataset` for the sampling and the formats.
     Dataset(DatasetArgs),
+    /// Step a recorded episode (`--record FILE`) through the physics alone: the world its
+    /// simulator built, every recorded command on its tick, both cameras on the camera
+    /// ticks, no bus and no peers; prints the wall time and whether every state was the
+    /// recorded one.
+    Drive {
+        /// The recording.
+        recording: std::path::PathBuf,
+        /// Print the report as one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 #[derive(Debug, clap::Args)]
@@ -131,6 +142,7 @@ fn main() -> ExitCode {
             }
         },
         Some(Command::Dataset(args)) => run_dataset(&args),
+        Some(Command::Drive { recording, json }) => run_drive(&recording, json),
         None => run_process(cli.run),
     }
 }
@@ -196,43 +208,13 @@ fn run_process(cli: RunArgs) -> ExitCode {
     if let Some(path) = &cli.replay {
         return run_replay(&cli, path);
     }
-    let mut scenario = match Scenario::load(&cli.scenario) {
+    let scenario = match scenario_of(&cli) {
         Ok(s) => s,
         Err(e) => {
             eprintln!("sim: {e}");
             return ExitCode::from(2);
         }
     };
-    if let Some(sigma) = cli.sigma_mm {
-        if !(sigma.is_finite() && sigma >= 0.0) {
-            eprintln!("sim: --sigma-mm must be a finite number >= 0, got {sigma}");
-            return ExitCode::from(2);
-        }
-        scenario.coarse_pose.sigma_m = sigma * 1e-3;
-    }
-    if let Some(sigma) = cli.obstacle_sigma_mm {
-        if !(sigma.is_finite() && sigma >= 0.0) {
-            eprintln!("sim: --obstacle-sigma-mm must be a finite number >= 0, got {sigma}");
-            return ExitCode::from(2);
-        }
-        if scenario.obstacles.is_empty() {
-            eprintln!(
-                "sim: --obstacle-sigma-mm: scenario '{}' has no obstacles",
-                cli.scenario
-            );
-            return ExitCode::from(2);
-        }
-        for o in &mut scenario.obstacles {
-            o.sigma_m = sigma * 1e-3;
-        }
-    }
-    if !cli.arm.is_empty() {
-        let arm = cli.arm.over(scenario.arm_source());
-        if let Err(e) = scenario.set_arm(arm) {
-            eprintln!("sim: {e}");
-            return ExitCode::from(2);
-        }
-    }
     let cfg = match cli.episode.config_for(
         &cli.common,
         scenario.episode.duration_s,
@@ -276,6 +258,91 @@ fn run_process(cli: RunArgs) -> ExitCode {
             }
         },
     )
+}
+
+/// The scenario `cli` asks for: the file or shipped one, with its sigma overrides and arm.
+fn scenario_of(cli: &RunArgs) -> Result<Scenario, String> {
+    let mut scenario = Scenario::load(&cli.scenario).map_err(|e| e.to_string())?;
+    if let Some(sigma) = cli.sigma_mm {
+        if !(sigma.is_finite() && sigma >= 0.0) {
+            return Err(format!(
+                "--sigma-mm must be a finite number >= 0, got {sigma}"
+            ));
+        }
+        scenario.coarse_pose.sigma_m = sigma * 1e-3;
+    }
+    if let Some(sigma) = cli.obstacle_sigma_mm {
+        if !(sigma.is_finite() && sigma >= 0.0) {
+            return Err(format!(
+                "--obstacle-sigma-mm must be a finite number >= 0, got {sigma}"
+            ));
+        }
+        if scenario.obstacles.is_empty() {
+            return Err(format!(
+                "--obstacle-sigma-mm: scenario '{}' has no obstacles",
+                cli.scenario
+            ));
+        }
+        for o in &mut scenario.obstacles {
+            o.sigma_m = sigma * 1e-3;
+        }
+    }
+    if !cli.arm.is_empty() {
+        let arm = cli.arm.over(scenario.arm_source());
+        scenario.set_arm(arm).map_err(|e| e.to_string())?;
+    }
+    Ok(scenario)
+}
+
+/// `sim drive REC`: the recording's commands through the world its simulator built, timed
+/// (see `sim::drive`); prints the report as JSON with `json`.
+fn run_drive(path: &std::path::Path, json: bool) -> ExitCode {
+    let fail = |e: String| {
+        eprintln!("sim drive: {}: {e}", path.display());
+        ExitCode::FAILURE
+    };
+    let rec = match Recording::open(path) {
+        Ok(r) => r,
+        Err(e) => return fail(e.to_string()),
+    };
+    let args = std::iter::once("sim".to_owned()).chain(rec.header.robot_side_args.clone());
+    let cli = match Cli::try_parse_from(args) {
+        Ok(c) => c.run,
+        Err(e) => return fail(format!("the simulator's recorded arguments: {e}")),
+    };
+    let scenario = match scenario_of(&cli) {
+        Ok(s) => s,
+        Err(e) => return fail(e),
+    };
+    let mut world = match World::from_scenario(&scenario, rec.header.episode.seed) {
+        Ok(w) => w,
+        Err(e) => return fail(e.to_string()),
+    };
+    let report = match sim::drive::drive(&rec, &mut world) {
+        Ok(r) => r,
+        Err(e) => return fail(e.to_string()),
+    };
+    if json {
+        match serde_json::to_string(&report) {
+            Ok(text) => println!("{text}"),
+            Err(e) => return fail(e.to_string()),
+        }
+    } else {
+        println!(
+            "{} ticks ({:.1} s of robot time), {} camera ticks: {:.3} s wall ({:.3} s rendering), {:.1}x real time; states {}",
+            report.ticks,
+            report.robot_s,
+            report.frames,
+            report.wall_s,
+            report.render_s,
+            report.robot_s / report.wall_s.max(1e-9),
+            match report.first_state_difference {
+                None => "as recorded".to_owned(),
+                Some(t) => format!("differ from the recording from tick {t}"),
+            }
+        );
+    }
+    ExitCode::SUCCESS
 }
 
 /// Creates the recording file with its header: the episode, our arguments, the set.

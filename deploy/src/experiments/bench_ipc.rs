@@ -42,6 +42,9 @@ pub enum BenchCmd {
         #[arg(long)]
         json: Option<PathBuf>,
     },
+    /// An episode of the whole set against the simulator alone stepping the same episode
+    /// (`sim drive` of its recording), medians of a few runs and their ratio.
+    Episode(crate::experiments::bench_episode::EpisodeBenchArgs),
     /// The echo side of the ping-pong (started by `bench ipc`).
     #[command(hide = true)]
     IpcEcho {
@@ -63,6 +66,7 @@ pub fn command(bench: &BenchCmd) -> Result<ExitCode> {
             json,
         } => compare_with_the_set(*samples, launch, json.as_ref()),
         BenchCmd::IpcEcho { root, wakeup } => echo(root, *wakeup).map(|()| ExitCode::SUCCESS),
+        BenchCmd::Episode(args) => crate::experiments::bench_episode::command(args),
     }
 }
 

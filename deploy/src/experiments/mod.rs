@@ -4,6 +4,7 @@
 //! (`disasm bench ipc`), the real-time check against cyclictest (`disasm rt-check`), and the
 //! fault campaign (`disasm chaos`).
 
+pub mod bench_episode;
 pub mod bench_ipc;
 pub mod chaos;
 pub mod figure6;
