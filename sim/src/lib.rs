@@ -30,6 +30,7 @@ pub mod playback;
 pub mod realtime;
 pub mod rng;
 pub mod scenario;
+pub mod scene;
 pub mod server;
 pub mod truth;
 pub mod urdf_load;

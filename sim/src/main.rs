@@ -43,6 +43,15 @@ enum Command {
     /// labels (labels.jsonl) and the set's description (meta.json) into a directory; see
     /// `sim::dataset` for the sampling and the formats.
     Dataset(DatasetArgs),
+    /// Print, as JSON, the world the simulator started with these options begins in: the
+    /// pack, the bolt head's size, every bolt's and obstacle's pose, the target, the arm's
+    /// files (see `sim::scene`). For viewers: `sim scene -- --scenario obstacle --seed 3`.
+    Scene {
+        /// The simulator's options, as they would start it (`--scenario`, `--seed`,
+        /// `--sigma-mm`, the arm, ...).
+        #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
+        args: Vec<String>,
+    },
     /// Step a recorded episode (`--record FILE`) through the physics alone: the world its
     /// simulator built, every recorded command on its tick, both cameras on the camera
     /// ticks, no bus and no peers; prints the wall time and whether every state was the
@@ -143,6 +152,7 @@ fn main() -> ExitCode {
         },
         Some(Command::Dataset(args)) => run_dataset(&args),
         Some(Command::Drive { recording, json }) => run_drive(&recording, json),
+        Some(Command::Scene { args }) => run_scene(&args),
         None => run_process(cli.run),
     }
 }
@@ -292,6 +302,35 @@ fn scenario_of(cli: &RunArgs) -> Result<Scenario, String> {
         scenario.set_arm(arm).map_err(|e| e.to_string())?;
     }
     Ok(scenario)
+}
+
+/// `sim scene -- ARGS`: the start of the episode the simulator given `args` would run, as
+/// JSON on stdout (see `sim::scene`).
+fn run_scene(args: &[String]) -> ExitCode {
+    let fail = |e: String| {
+        eprintln!("sim scene: {e}");
+        ExitCode::from(2)
+    };
+    let cli =
+        match Cli::try_parse_from(std::iter::once("sim".to_owned()).chain(args.iter().cloned())) {
+            Ok(c) => c.run,
+            Err(e) => return fail(e.to_string()),
+        };
+    let scenario = match scenario_of(&cli) {
+        Ok(s) => s,
+        Err(e) => return fail(e),
+    };
+    let world = match World::from_scenario(&scenario, cli.seed) {
+        Ok(w) => w,
+        Err(e) => return fail(e.to_string()),
+    };
+    match serde_json::to_string(&sim::scene::SceneStart::of(&scenario, &world)) {
+        Ok(text) => {
+            println!("{text}");
+            ExitCode::SUCCESS
+        }
+        Err(e) => fail(e.to_string()),
+    }
 }
 
 /// `sim drive REC`: the recording's commands through the world its simulator built, timed
