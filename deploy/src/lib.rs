@@ -7,7 +7,11 @@
 //!   report and charts (`disasm trials`, `disasm figure6`), replaying a recording
 //!   (`disasm replay`), and the IPC benchmark (`disasm bench ipc`).
 //!
+//! - [`observe`]: the episode for Foxglove, as an MCAP file or live (`disasm export`,
+//!   `disasm run --mcap`, `disasm run --foxglove`).
+//!
 //! `launch` uses nothing of `experiments`.
 
 pub mod experiments;
 pub mod launch;
+pub mod observe;

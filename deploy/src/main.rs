@@ -11,6 +11,7 @@ use deploy::experiments::replay::{self, ReplayArgs};
 use deploy::experiments::rt_check::{self, RtCheckArgs};
 use deploy::experiments::trials_command::{self, SeriesArgs, TrialsArgs};
 use deploy::launch::run_command::{self, RunArgs};
+use deploy::observe::mcap_export::{self, ExportArgs};
 
 #[derive(Debug, Parser)]
 #[command(
@@ -40,6 +41,10 @@ enum Cmd {
     /// and planner, and report whether they sent the recorded commands and decisions
     /// exactly (exit status 0) or where they first differ (exit status 1).
     Replay(ReplayArgs),
+    /// Write a recording (`run --record FILE`) as an MCAP file for Foxglove: the arm's
+    /// transforms, joint states, both depth images, the scene, the plotted signals and the
+    /// log, in robot time (docs/observing.md).
+    Export(ExportArgs),
     /// A fault campaign: real episodes, lock-step and real time, each with one fault at a
     /// random tick (a process killed or paused, a bad command, state or belief, stale
     /// commands, cameras that stop, a silent planner), each fault's expected outcome checked
@@ -73,6 +78,7 @@ fn main() -> ExitCode {
         Cmd::Figure6(args) => trials_command::figure6(&args),
         Cmd::Replay(args) => replay::command(&args),
         Cmd::RtCheck(args) => rt_check::command(&args),
+        Cmd::Export(args) => mcap_export::command(&args),
         Cmd::Check { files } => Ok(run_command::check(&files)),
         Cmd::Bench { bench } => bench_ipc::command(&bench),
         Cmd::Chaos(args) => deploy::experiments::chaos::chaos(&args).map(|clean| {

@@ -435,6 +435,22 @@ impl Recording {
         self.data.get(range.clone())
     }
 
+    /// Every record as (topic, its place in the topic's stream), in the order the robot
+    /// side handled them (the file's order).
+    pub fn in_order(&self) -> Vec<(RecordedTopic, usize)> {
+        let mut all: Vec<(usize, RecordedTopic, usize)> = RecordedTopic::ALL
+            .iter()
+            .flat_map(|&t| {
+                self.index[t as usize]
+                    .iter()
+                    .enumerate()
+                    .map(move |(i, r)| (r.start, t, i))
+            })
+            .collect();
+        all.sort_unstable_by_key(|&(start, _, _)| start);
+        all.into_iter().map(|(_, t, i)| (t, i)).collect()
+    }
+
     /// The `i`-th message of `topic` as a `T`, a shortened frame zero-filled; `None` past
     /// the end or when `T` is not the topic's type (by size).
     pub fn message<T: Pod>(&self, topic: RecordedTopic, i: usize) -> Option<T> {
@@ -589,6 +605,14 @@ mod tests {
         let rec = Recording::open(&path).unwrap();
         assert_eq!(rec.header.episode, episode());
         assert_eq!(rec.count(RecordedTopic::Command), 2);
+        assert_eq!(
+            rec.in_order(),
+            [
+                (RecordedTopic::Command, 0),
+                (RecordedTopic::Wrist, 0),
+                (RecordedTopic::Command, 1)
+            ]
+        );
         assert_eq!(
             rec.message::<JointCommand>(RecordedTopic::Command, 1),
             Some(command(1, -2.0))

@@ -14,6 +14,8 @@ use crate::launch::launch_option::LaunchArgs;
 use crate::launch::record::record_into;
 use crate::launch::summary::{self, RunProfile};
 use crate::launch::supervisor::{ChildOutput, RunOutcome, RunResult, run_set};
+use crate::observe::live_view::LiveView;
+use crate::observe::mcap_run::McapJob;
 
 /// The options of `disasm run`.
 #[derive(Debug, clap::Args)]
@@ -58,6 +60,14 @@ pub struct RunArgs {
     /// depth frames).
     #[arg(long)]
     record: Option<PathBuf>,
+    /// Also write the episode as an MCAP file for Foxglove when it ends (recorded as with
+    /// `--record`, then exported; docs/observing.md).
+    #[arg(long)]
+    mcap: Option<PathBuf>,
+    /// Serve the episode live to Foxglove over its WebSocket protocol on ADDR (default
+    /// 127.0.0.1:8765); the set never waits for the viewer (docs/observing.md).
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = crate::observe::live_view::DEFAULT_ADDR)]
+    foxglove: Option<std::net::SocketAddr>,
 }
 
 /// Runs the set of `launch` once as instance `instance` (a fresh one by default), its
@@ -114,7 +124,30 @@ pub fn run(args: &RunArgs) -> Result<ExitCode> {
     if let Some(file) = &args.record {
         record_into(&mut launch, file)?;
     }
-    let (result, instance) = run_once(&launch, args.instance.as_deref(), args.reports.as_ref())?;
+    let mcap = args
+        .mcap
+        .as_deref()
+        .map(|out| McapJob::prepare(&mut launch, out, args.record.as_deref()))
+        .transpose()?;
+    let (result, instance) = match args.foxglove {
+        Some(addr) => {
+            let name = args
+                .instance
+                .clone()
+                .unwrap_or_else(|| format!("run-{}", std::process::id()));
+            let view = LiveView::start(&launch, &Instance::new(&name)?, addr)?;
+            let (mut result, instance) = run_once(&launch, Some(&name), args.reports.as_ref())?;
+            let served = view.finish(&instance, &mut result)?;
+            eprintln!(
+                "live view: {} of {} states served in {} updates",
+                served.states_served, served.states_read, served.updates
+            );
+            (result, instance)
+        }
+        None => run_once(&launch, args.instance.as_deref(), args.reports.as_ref())?,
+    };
+    // A run whose MCAP file could not be written fails, after its own report.
+    let mcap_failed = mcap.map(|job| job.finish(&result)).and_then(|r| r.err());
     let machine = Machine::detect();
     if args.json {
         let episode = summary::episode(&result.reports, &result.robot_side);
@@ -133,6 +166,10 @@ pub fn run(args: &RunArgs) -> Result<ExitCode> {
     if let Some(path) = &args.profile {
         RunProfile::of(instance.as_str(), &launch.source, &result, &machine).write(path)?;
         println!("profile written to {}", path.display());
+    }
+    if let Some(e) = mcap_failed {
+        eprintln!("disasm: {e:#}");
+        return Ok(ExitCode::FAILURE);
     }
     Ok(match result.outcome {
         RunOutcome::Completed if result.leftovers.is_empty() => ExitCode::SUCCESS,
