@@ -31,7 +31,7 @@ async def main(addr, topic, wait_s):
     deadline = time.monotonic() + wait_s
     while True:
         try:
-            ws = await websockets.connect(f"ws://{addr}", subprotocols=["foxglove.websocket.v1"], max_size=None)
+            ws = await websockets.connect(f"ws://{addr}", subprotocols=["foxglove.sdk.v1"], max_size=None)
             break
         except OSError:
             if time.monotonic() > deadline:

@@ -86,6 +86,7 @@ fn a_websocket_client_receives_joint_states_of_a_live_realtime_run() {
         out.stderr
     );
     let seen: serde_json::Value = serde_json::from_str(stdout.trim()).expect("the client's JSON");
+    println!("{seen}");
     assert_eq!(seen["server"], "disasm", "{seen}");
     let channels: Vec<&str> = seen["channels"]
         .as_array()
