@@ -3,7 +3,8 @@
 until the server listens, at most WAIT seconds), reads serverInfo and advertise, subscribes
 to TOPIC, and counts the messages received on it until the server closes the connection.
 
-Usage: foxglove_ws_client.py ADDR TOPIC WAIT_S
+Usage: foxglove_ws_client.py ADDR TOPIC WAIT_S   (TOPIC '*': subscribe to every channel, as a
+viewer with the whole layout open does; the counts are then of /joint_states)
 
 Prints one JSON line: {"server": name, "channels": [topics], "received": n, "first_ns": t,
 "last_ns": t, "joints": k (joints in the first message, when it decodes as JointStates)}.
@@ -49,7 +50,11 @@ async def main(addr, topic, wait_s):
                 elif msg.get("op") == "advertise":
                     for ch in msg["channels"]:
                         out["channels"].append(ch["topic"])
-                        if ch["topic"] == topic and not subscribed:
+                        if topic == "*" and ch["topic"] != "/joint_states":
+                            await ws.send(json.dumps({"op": "subscribe", "subscriptions": [{"id": 1000 + ch["id"], "channelId": ch["id"]}]}))
+                            out["bytes_other"] = 0
+                        want = topic in ("*", ch["topic"]) and ch["topic"] == (topic if topic != "*" else "/joint_states")
+                        if want and not subscribed:
                             if ch.get("encoding") == "protobuf":
                                 cls = decoder(ch["schemaName"], ch["schema"])
                             await ws.send(json.dumps({"op": "subscribe", "subscriptions": [{"id": 1, "channelId": ch["id"]}]}))
@@ -57,6 +62,7 @@ async def main(addr, topic, wait_s):
             elif frame and frame[0] == 0x01:
                 sub, ts = struct.unpack_from("<IQ", frame, 1)
                 if sub != 1:
+                    out["bytes_other"] = out.get("bytes_other", 0) + len(frame)
                     continue
                 out["received"] += 1
                 out["first_ns"] = ts if out["first_ns"] is None else out["first_ns"]

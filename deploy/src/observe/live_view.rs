@@ -8,7 +8,8 @@
 //! wakes at most [`VIEW_RATE_HZ`] times a second (on the wall clock) and serves the newest
 //! state, command, frames, belief and truth it finds, and every goal, result, status, task
 //! and survey: a lock-step episode runs as fast as it runs, and the viewer sees it at a
-//! rate it can draw. It ends with the episode (`sim/control`) or when the run ends.
+//! rate it can draw. It ends with the episode (`sim/control`) or when the run ends. The
+//! thread and the server's threads run at nice 10, below the set.
 
 use std::net::SocketAddr;
 use std::sync::Arc;
@@ -129,6 +130,27 @@ impl LiveView {
     }
 }
 
+/// The nice value of the view's thread, and so of the server's threads it starts (Linux
+/// threads inherit it): on a machine the set shares, the set's processes come first.
+const VIEW_NICE: libc::c_int = 10;
+
+/// Lowers this thread's scheduling priority to [`VIEW_NICE`]; a refusal only means the
+/// view competes at normal priority, so it is logged, not fatal.
+fn lower_priority() {
+    // SAFETY: gettid and setpriority take no pointers; PRIO_PROCESS with a thread id sets
+    // that thread's nice value on Linux.
+    let r = unsafe {
+        let tid = libc::gettid();
+        libc::setpriority(libc::PRIO_PROCESS, tid as libc::id_t, VIEW_NICE)
+    };
+    if r != 0 {
+        tracing::warn!(
+            "the live view runs at normal priority: setpriority: {}",
+            std::io::Error::last_os_error()
+        );
+    }
+}
+
 fn serve(
     setup: EpisodeSetup,
     instance: &Instance,
@@ -136,6 +158,7 @@ fn serve(
     stop: &AtomicBool,
     ready: std::sync::mpsc::Sender<Result<()>>,
 ) -> Result<LiveSummary> {
+    lower_priority();
     let opened = (|| -> Result<_> {
         let ctx = Context::new();
         let frames = ArmFrames::new(&setup.arm)?;
@@ -161,7 +184,7 @@ fn serve(
         }
     };
     tracing::info!(
-        "Foxglove live view on ws://{addr} (open it in Foxglove or Lichtblick: Open connection, Foxglove WebSocket)"
+        "Foxglove live view on ws://{addr} (in Foxglove: Open connection, Foxglove WebSocket)"
     );
     let open = |e: services::bus::OpenError| anyhow!("{e}");
     let state = me.receiver(&topics::ROBOT_STATE).map_err(open)?;

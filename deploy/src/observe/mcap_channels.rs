@@ -361,7 +361,12 @@ impl EpisodeChannels {
         );
         let (w, h) = (f.width, f.height);
         let n = (w as usize * h as usize).min(f.depth.len());
-        let data: Vec<u8> = f.depth[..n].iter().flat_map(|d| d.to_le_bytes()).collect();
+        // `32FC1` is little-endian f32, the bus's own layout on every target we build for.
+        let data: Vec<u8> = if cfg!(target_endian = "little") {
+            bytemuck::cast_slice(&f.depth[..n]).to_vec()
+        } else {
+            f.depth[..n].iter().flat_map(|d| d.to_le_bytes()).collect()
+        };
         let image = RawImage {
             timestamp: Some(stamp(tick)),
             frame_id: id.to_owned(),
@@ -560,5 +565,68 @@ impl EpisodeChannels {
     /// Goals seen so far.
     pub fn goals(&self) -> u64 {
         self.goals
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::observe::episode_setup::EpisodeSetup;
+
+    /// Every topic `value` names (a path's topic is what comes before its first `.`).
+    fn topics_in(value: &serde_json::Value, out: &mut Vec<String>) {
+        match value {
+            serde_json::Value::String(s) if s.starts_with('/') => {
+                out.push(s.split('.').next().unwrap_or(s).to_owned());
+            }
+            serde_json::Value::Array(a) => a.iter().for_each(|v| topics_in(v, out)),
+            serde_json::Value::Object(o) => {
+                for (k, v) in o {
+                    if k.starts_with('/') {
+                        out.push(k.clone());
+                    }
+                    topics_in(v, out);
+                }
+            }
+            _ => {}
+        }
+    }
+
+    #[test]
+    fn the_shipped_layout_names_only_channels_an_episode_has() {
+        let layout: serde_json::Value =
+            serde_json::from_str(include_str!("../../foxglove/episode-layout.json")).unwrap();
+        let mut named = Vec::new();
+        topics_in(&layout["configById"], &mut named);
+        // The 3D panel's publish settings name topics a viewer would send on, not ours.
+        named.retain(|t| {
+            !["/move_base_simple/goal", "/clicked_point", "/initialpose"].contains(&t.as_str())
+        });
+        assert!(named.len() > 10, "{named:?}");
+        let setup = EpisodeSetup::from_sim_args(&[], 0).unwrap();
+        let frames = ArmFrames::new(&setup.arm).unwrap();
+        let scene = Scene::new(&setup, frames.root());
+        let ctx = Context::new();
+        let _channels = EpisodeChannels::open(&ctx, frames, scene, Vec::new()).unwrap();
+        for topic in &named {
+            assert!(
+                ctx.get_channel_by_topic(topic).is_some(),
+                "the layout names {topic}, no channel has it"
+            );
+        }
+        for panel in [
+            "3D!arm",
+            "Image!wrist",
+            "Image!global",
+            "Plot!torque",
+            "Plot!wrench",
+            "Plot!beliefs",
+            "RosOut!log",
+        ] {
+            assert!(
+                layout["configById"].get(panel).is_some(),
+                "no panel {panel}"
+            );
+        }
     }
 }
