@@ -21,11 +21,11 @@ pub struct EpisodeSetup {
 }
 
 /// The value of `--name VALUE` in `args` (the last one wins, as with clap).
-fn option<'a>(args: &'a [String], name: &str) -> Option<&'a str> {
+pub fn option<'a>(args: &'a [String], name: &str) -> Option<&'a str> {
     args.windows(2)
         .filter(|w| w[0] == name)
         .map(|w| w[1].as_str())
-        .last()
+        .next_back()
 }
 
 fn millimetres(args: &[String], name: &str) -> Result<Option<f64>> {
