@@ -23,6 +23,7 @@ mod header;
 mod primitive;
 pub mod primitive_params;
 mod robot;
+pub mod scene;
 mod survey;
 mod task;
 mod truth;

@@ -324,7 +324,7 @@ fn run_scene(args: &[String]) -> ExitCode {
         Ok(w) => w,
         Err(e) => return fail(e.to_string()),
     };
-    match serde_json::to_string(&sim::scene::SceneStart::of(&scenario, &world)) {
+    match serde_json::to_string(&sim::scene::scene_start(&scenario, &world)) {
         Ok(text) => {
             println!("{text}");
             ExitCode::SUCCESS

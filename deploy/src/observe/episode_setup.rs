@@ -1,116 +1,110 @@
 //! What a viewer needs besides the bus messages: the arm (its URDF with the tool) and the
-//! world the simulator built (the pack, the bolts' and obstacles' true poses at tick 0),
-//! rebuilt from the simulator's own arguments and the episode's seed.
+//! world the simulator built (the pack, the bolts' and obstacles' true poses at tick 0).
 //!
-//! The simulator builds its world from the scenario and the seed alone, so building it
-//! again here gives the same bolts and obstacles the episode started with.
+//! The simulator answers that itself: `sim scene -- ARGS` parses the options as the
+//! simulator of the episode did and builds its world from the scenario and the seed, which
+//! fix it, so the launcher neither links the simulator nor reads its options a second time.
+
+use std::path::Path;
+use std::process::Command;
 
 use anyhow::{Context, Result, bail};
 use robot_model::ArmDescription;
-use robot_model::arm::ArmArgs;
-use sim::{GroundTruth, Scenario, World};
+use robot_model::arm::{ArmArgs, ArmSource};
+use shared_types::scene::SceneStart;
 
 /// The arm and the world of one episode.
 pub struct EpisodeSetup {
     /// The arm with its tool, as the simulator composed it.
     pub arm: ArmDescription,
-    /// The scenario, with the simulator's overrides applied.
-    pub scenario: Scenario,
-    /// The world's truth before the first tick.
-    pub start: GroundTruth,
-}
-
-/// The value of `--name VALUE` in `args` (the last one wins, as with clap).
-pub fn option<'a>(args: &'a [String], name: &str) -> Option<&'a str> {
-    args.windows(2)
-        .filter(|w| w[0] == name)
-        .map(|w| w[1].as_str())
-        .next_back()
-}
-
-fn millimetres(args: &[String], name: &str) -> Result<Option<f64>> {
-    option(args, name)
-        .map(|v| {
-            v.parse::<f64>()
-                .ok()
-                .filter(|x| x.is_finite() && *x >= 0.0)
-                .with_context(|| {
-                    format!("the simulator's {name} is {v:?}, not a number of mm >= 0")
-                })
-        })
-        .transpose()
+    /// The world before the first tick.
+    pub scene: SceneStart,
 }
 
 impl EpisodeSetup {
-    /// Rebuilds the episode's arm and world from the simulator's arguments `sim_args` (as
-    /// a recording's header keeps them, or as the launch file gives them) and `seed`.
-    pub fn from_sim_args(sim_args: &[String], seed: u64) -> Result<Self> {
-        let name = option(sim_args, "--scenario").unwrap_or("obstacle");
-        let mut scenario = Scenario::load(name)
-            .with_context(|| format!("loading the simulator's scenario {name:?}"))?;
-        if let Some(sigma) = millimetres(sim_args, "--sigma-mm")? {
-            scenario.coarse_pose.sigma_m = sigma * 1e-3;
-        }
-        if let Some(sigma) = millimetres(sim_args, "--obstacle-sigma-mm")? {
-            for o in &mut scenario.obstacles {
-                o.sigma_m = sigma * 1e-3;
-            }
-        }
-        let arm_args = ArmArgs {
-            urdf: option(sim_args, "--urdf").map(Into::into),
-            flange: option(sim_args, "--flange").map(Into::into),
-            tool: option(sim_args, "--tool").map(Into::into),
-            package_paths: sim_args
-                .windows(2)
-                .filter(|w| w[0] == "--package-path")
-                .map(|w| w[1].clone().into())
-                .collect(),
-        };
-        if !arm_args.is_empty() {
-            let arm = arm_args.over(scenario.arm_source());
-            scenario
-                .set_arm(arm)
-                .with_context(|| format!("the simulator's arm options {sim_args:?}"))?;
-        }
-        let arm = scenario
-            .arm_source()
-            .compose()
-            .with_context(|| format!("composing the arm of scenario {name:?}"))?;
+    /// Asks the simulator `sim` (its binary) what world it starts with the arguments
+    /// `sim_args` (as a recording's header keeps them, or as the launch file gives them),
+    /// and composes the arm it names.
+    pub fn from_simulator(sim: &Path, sim_args: &[String]) -> Result<Self> {
         if sim_args.iter().any(|a| a == "--replay") {
             bail!("the simulator replayed a recording; export the recording it played instead");
         }
-        let world = World::from_scenario(&scenario, seed)
-            .with_context(|| format!("building the world of scenario {name:?}, seed {seed}"))?;
-        let start = world.truth();
-        Ok(Self {
-            arm,
-            scenario,
-            start,
-        })
+        let out = Command::new(sim)
+            .arg("scene")
+            .arg("--")
+            .args(sim_args)
+            .output()
+            .with_context(|| format!("starting {}", sim.display()))?;
+        if !out.status.success() {
+            bail!(
+                "{} scene: {}",
+                sim.display(),
+                String::from_utf8_lossy(&out.stderr).trim()
+            );
+        }
+        let scene: SceneStart = serde_json::from_slice(&out.stdout)
+            .with_context(|| format!("reading what {} scene printed", sim.display()))?;
+        Self::of(scene)
+    }
+
+    /// The setup of `scene`, its arm composed from the files it names.
+    pub fn of(scene: SceneStart) -> Result<Self> {
+        let files = &scene.arm;
+        let args = ArmArgs {
+            urdf: files.urdf.clone(),
+            flange: files.flange.clone(),
+            tool: files.tool.clone(),
+            package_paths: files.package_paths.clone(),
+        };
+        let arm = args
+            .over(&ArmSource::default())
+            .compose()
+            .with_context(|| format!("composing the episode's arm from {files:?}"))?;
+        Ok(Self { arm, scene })
     }
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
+    use shared_types::scene::{ArmFiles, ObstacleStart};
 
-    #[test]
-    fn bad_overrides_are_refused_by_name() {
-        let args: Vec<String> = ["--scenario", "obstacle", "--sigma-mm", "-1"]
-            .map(String::from)
-            .into();
-        let e = EpisodeSetup::from_sim_args(&args, 0).err().unwrap();
-        assert!(format!("{e:#}").contains("--sigma-mm"), "{e:#}");
-        let args: Vec<String> = ["--scenario", "no-such-scenario"].map(String::from).into();
-        let e = EpisodeSetup::from_sim_args(&args, 0).err().unwrap();
-        assert!(format!("{e:#}").contains("no-such-scenario"), "{e:#}");
+    /// A scene of one bolt and one block, the built-in arm.
+    pub(crate) fn scene() -> SceneStart {
+        SceneStart {
+            pack_centre: [0.5, 0.0, 0.05],
+            pack_size: [0.6, 0.9, 0.1],
+            head: [0.013, 0.0053],
+            bolts: vec![[0.5, 0.0, 0.1053]],
+            target_bolt: 0,
+            obstacles: vec![ObstacleStart {
+                pose: shared_types::Pose::default(),
+                size: [0.04, 0.025, 0.02],
+            }],
+            arm: ArmFiles::default(),
+        }
     }
 
     #[test]
-    fn the_default_episode_has_its_pack_bolts_and_obstacles() {
-        let s = EpisodeSetup::from_sim_args(&[], 11).unwrap();
-        assert!(!s.start.bolts.is_empty());
-        assert_eq!(s.start.obstacles.len(), s.scenario.obstacles.len());
+    fn the_built_in_arm_is_composed_from_no_files() {
+        let s = EpisodeSetup::of(scene()).unwrap();
         assert_eq!(s.arm.dof, 7);
+        let bad = SceneStart {
+            arm: ArmFiles {
+                urdf: Some("no-such.urdf".into()),
+                ..ArmFiles::default()
+            },
+            ..scene()
+        };
+        let e = EpisodeSetup::of(bad).err().unwrap();
+        assert!(format!("{e:#}").contains("no-such.urdf"), "{e:#}");
+    }
+
+    #[test]
+    fn a_simulator_that_cannot_answer_is_named() {
+        let e = EpisodeSetup::from_simulator(Path::new("/no/such/sim"), &[])
+            .err()
+            .unwrap();
+        assert!(format!("{e:#}").contains("/no/such/sim"), "{e:#}");
     }
 }

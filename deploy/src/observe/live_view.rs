@@ -27,7 +27,7 @@ use shared_types::{Message, SimControlKind};
 use crate::launch::launch_file::LaunchFile;
 use crate::launch::supervisor::RunResult;
 use crate::observe::arm_frames::ArmFrames;
-use crate::observe::episode_setup::{EpisodeSetup, option};
+use crate::observe::episode_setup::EpisodeSetup;
 use crate::observe::mcap_channels::EpisodeChannels;
 use crate::observe::scene_entities::Scene;
 
@@ -83,15 +83,9 @@ impl LiveView {
             .with_context(|| {
                 format!("--foxglove: {} has no 'sim' process to show", launch.source)
             })?;
-        let seed = match option(&sim.args, "--seed") {
-            Some(v) => v
-                .parse::<u64>()
-                .with_context(|| format!("--foxglove: the simulator's --seed is {v:?}"))?,
-            // The simulator's default.
-            None => 0,
-        };
-        let setup = EpisodeSetup::from_sim_args(&sim.args, seed)
-            .context("--foxglove: rebuilding the episode's world")?;
+        let binary = crate::launch::binaries::resolve_binary(&sim.binary)?;
+        let setup = EpisodeSetup::from_simulator(&binary, &sim.args)
+            .context("--foxglove: the episode's world")?;
         let stop = Arc::new(AtomicBool::new(false));
         let (ready_tx, ready_rx) = std::sync::mpsc::channel::<Result<()>>();
         let instance = instance.clone();

@@ -603,7 +603,8 @@ mod tests {
             !["/move_base_simple/goal", "/clicked_point", "/initialpose"].contains(&t.as_str())
         });
         assert!(named.len() > 10, "{named:?}");
-        let setup = EpisodeSetup::from_sim_args(&[], 0).unwrap();
+        let setup =
+            EpisodeSetup::of(crate::observe::episode_setup::tests::scene()).unwrap();
         let frames = ArmFrames::new(&setup.arm).unwrap();
         let scene = Scene::new(&setup, frames.root());
         let ctx = Context::new();

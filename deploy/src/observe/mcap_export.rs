@@ -80,8 +80,9 @@ fn message<T: Pod>(rec: &Recording, topic: RecordedTopic, i: usize) -> Result<T>
 pub fn export(rec: &Path, out: &Path, plans: Vec<String>) -> Result<ExportSummary> {
     let rec = Recording::open(rec)?;
     let header = &rec.header;
-    let setup = EpisodeSetup::from_sim_args(&header.robot_side_args, header.episode.seed)
-        .with_context(|| format!("{}: rebuilding the episode's world", rec.path.display()))?;
+    let sim = crate::launch::binaries::resolve_binary(crate::launch::record::SIMULATOR)?;
+    let setup = EpisodeSetup::from_simulator(&sim, &header.robot_side_args)
+        .with_context(|| format!("{}: the episode's world", rec.path.display()))?;
     let frames = ArmFrames::new(&setup.arm)?;
     let scene = Scene::new(&setup, frames.root());
     let ctx = Context::new();

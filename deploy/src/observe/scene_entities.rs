@@ -11,7 +11,6 @@ use foxglove::messages::{
     SpherePrimitive, scene_entity_deletion,
 };
 use shared_types::{CoarseBolts, GroundTruthSample, PredicateBelief, TaskSpec};
-use sim::obstacles::ObstacleKind;
 
 use crate::observe::episode_setup::EpisodeSetup;
 use crate::observe::foxglove_convert::{at, rgba, stamp, vector, wire_pose};
@@ -38,42 +37,26 @@ pub struct Scene {
     survey: Vec<[f64; 3]>,
 }
 
-/// The box an obstacle of `kind` fills (a block's size; a nut's or lying bolt's bounds).
-fn obstacle_size(spec: Option<&sim::obstacles::ObstacleSpec>) -> [f64; 3] {
-    match spec {
-        Some(s) if s.kind == ObstacleKind::WoodenBlock => s.size_m,
-        Some(s) => {
-            let r = s.footprint_radius();
-            [2.0 * r, 2.0 * r, 2.0 * s.half_height()]
-        }
-        None => [0.02; 3],
-    }
-}
-
 impl Scene {
     /// The scene at the start of the episode of `setup`, in frame `root` (the base, which
     /// is the simulator's world).
     pub fn new(setup: &EpisodeSetup, root: &str) -> Self {
-        let s = &setup.scenario;
-        let c = s.pack.box_centre();
-        let bolt = &s.bolts.bolt;
+        let s = &setup.scene;
         Self {
             root: root.to_owned(),
-            pack_centre: [c.x, c.y, c.z],
-            pack_size: s.pack.size_m,
-            head: [bolt.across_flats_m, bolt.head_height_m],
-            bolts_truth: setup.start.bolts.iter().map(|b| b.head_top).collect(),
-            target: setup.start.target_bolt,
+            pack_centre: s.pack_centre,
+            pack_size: s.pack_size,
+            head: s.head,
+            bolts_truth: s.bolts.clone(),
+            target: s.target_bolt,
             target_rise: 0.0,
             bolts_out: 0,
-            obstacles: setup
-                .start
+            obstacles: s
                 .obstacles
                 .iter()
-                .enumerate()
-                .map(|(i, o)| Obstacle {
+                .map(|o| Obstacle {
                     pose: o.pose,
-                    size: obstacle_size(s.obstacles.get(i)),
+                    size: o.size,
                 })
                 .collect(),
             coarse: Vec::new(),
