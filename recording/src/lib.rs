@@ -513,6 +513,135 @@ fn read_header(path: &Path, data: &[u8]) -> Result<(usize, RecordingHeader), Rec
     Ok((at + 4 + len, header))
 }
 
+/// The topic and payload length of the record whose 5-byte head `head` is at `at`, checked
+/// against this build's types.
+fn record_head(
+    path: &Path,
+    at: usize,
+    head: &[u8],
+) -> Result<(RecordedTopic, usize), RecordingError> {
+    let malformed = |what: String| RecordingError::Malformed {
+        file: path.to_owned(),
+        offset: at,
+        what,
+    };
+    let topic = RecordedTopic::from_id(head[0])
+        .ok_or_else(|| malformed(format!("unknown topic id {}", head[0])))?;
+    let len = u32::from_le_bytes([head[1], head[2], head[3], head[4]]) as usize;
+    let full = len == topic.size();
+    let frame = matches!(topic, RecordedTopic::Wrist | RecordedTopic::Global)
+        && (core::mem::offset_of!(DepthFrame, depth)..topic.size()).contains(&len);
+    if !(full || frame) {
+        return Err(malformed(format!(
+            "a {} record of {len} bytes (a {} is {} bytes)",
+            topic.name(),
+            topic.type_name(),
+            topic.size()
+        )));
+    }
+    Ok((topic, len))
+}
+
+/// Reads a recording while the robot side is still writing it: each
+/// [`RecordStream::poll`] hands over the records completed since the last one, in the
+/// file's order, so a reader can keep up with an episode instead of starting after it.
+pub struct RecordStream {
+    path: PathBuf,
+    file: std::fs::File,
+    buf: Vec<u8>,
+    /// Bytes of the file dropped from the front of `buf`.
+    consumed: usize,
+    header: Option<RecordingHeader>,
+}
+
+impl RecordStream {
+    /// Opens `path`, which may still be empty.
+    pub fn open(path: &Path) -> Result<Self, RecordingError> {
+        let file = std::fs::File::open(path).map_err(|cause| RecordingError::Io {
+            file: path.to_owned(),
+            cause,
+        })?;
+        Ok(Self {
+            path: path.to_owned(),
+            file,
+            buf: Vec::new(),
+            consumed: 0,
+            header: None,
+        })
+    }
+
+    /// The header, once it has been written.
+    pub fn header(&self) -> Option<&RecordingHeader> {
+        self.header.as_ref()
+    }
+
+    /// Reads what was appended and calls `f` on every record now complete, in order;
+    /// returns how many. The header is read (and checked) first, once it is whole.
+    pub fn poll(
+        &mut self,
+        mut f: impl FnMut(RecordedTopic, &[u8]),
+    ) -> Result<usize, RecordingError> {
+        use std::io::Read;
+        self.file
+            .read_to_end(&mut self.buf)
+            .map_err(|cause| RecordingError::Io {
+                file: self.path.clone(),
+                cause,
+            })?;
+        let mut at = 0;
+        if self.header.is_none() {
+            let n = MAGIC.len();
+            if self.buf.len() >= n && &self.buf[..n] != MAGIC.as_slice() {
+                return Err(RecordingError::Malformed {
+                    file: self.path.clone(),
+                    offset: 0,
+                    what: "not a recording: the magic bytes are missing".to_owned(),
+                });
+            }
+            let Some(len) = self
+                .buf
+                .get(n..n + 4)
+                .and_then(|b| b.try_into().ok())
+                .map(u32::from_le_bytes)
+            else {
+                return Ok(0);
+            };
+            if self.buf.len() < n + 4 + len as usize {
+                return Ok(0);
+            }
+            let (end, header) = read_header(&self.path, &self.buf)?;
+            self.header = Some(header);
+            at = end;
+        }
+        let mut records = 0;
+        while let Some(head) = self.buf.get(at..at + 5) {
+            let (topic, len) = record_head(&self.path, self.consumed + at, head)?;
+            let Some(body) = self.buf.get(at + 5..at + 5 + len) else {
+                break;
+            };
+            f(topic, body);
+            records += 1;
+            at += 5 + len;
+        }
+        self.buf.drain(..at);
+        self.consumed += at;
+        Ok(records)
+    }
+
+    /// Reads the rest once the writer has finished: an error if a record is cut off.
+    pub fn finish(mut self, f: impl FnMut(RecordedTopic, &[u8])) -> Result<usize, RecordingError> {
+        let n = self.poll(f)?;
+        if self.header.is_none() || !self.buf.is_empty() {
+            return Err(RecordingError::Malformed {
+                file: self.path,
+                offset: self.consumed,
+                what: "the recording ends in the middle of a record or of its header".to_owned(),
+            });
+        }
+        Ok(n)
+    }
+}
+
 fn index_records(
     path: &Path,
     data: &[u8],
@@ -528,23 +657,7 @@ fn index_records(
         let Some(head) = data.get(at..at + 5) else {
             return Err(malformed(at, "a record's head is cut off".to_owned()));
         };
-        let topic = RecordedTopic::from_id(head[0])
-            .ok_or_else(|| malformed(at, format!("unknown topic id {}", head[0])))?;
-        let len = u32::from_le_bytes([head[1], head[2], head[3], head[4]]) as usize;
-        let full = len == topic.size();
-        let frame = matches!(topic, RecordedTopic::Wrist | RecordedTopic::Global)
-            && (core::mem::offset_of!(DepthFrame, depth)..topic.size()).contains(&len);
-        if !(full || frame) {
-            return Err(malformed(
-                at,
-                format!(
-                    "a {} record of {len} bytes (a {} is {} bytes)",
-                    topic.name(),
-                    topic.type_name(),
-                    topic.size()
-                ),
-            ));
-        }
+        let (topic, len) = record_head(path, at, head)?;
         let body = at + 5..at + 5 + len;
         if body.end > data.len() {
             return Err(malformed(
@@ -604,6 +717,27 @@ mod tests {
 
         let rec = Recording::open(&path).unwrap();
         assert_eq!(rec.header.episode, episode());
+        // Read as a stream, a byte at a time as if still being written: the same records.
+        let whole = std::fs::read(&path).unwrap();
+        let growing = dir.join("growing.rec");
+        std::fs::write(&growing, b"").unwrap();
+        let mut stream = RecordStream::open(&growing).unwrap();
+        let mut seen = Vec::new();
+        for i in 0..whole.len() {
+            let mut f = std::fs::OpenOptions::new()
+                .append(true)
+                .open(&growing)
+                .unwrap();
+            std::io::Write::write_all(&mut f, &whole[i..i + 1]).unwrap();
+            stream.poll(|t, b| seen.push((t, b.len()))).unwrap();
+        }
+        stream.finish(|t, b| seen.push((t, b.len()))).unwrap();
+        let sizes: Vec<(RecordedTopic, usize)> = rec
+            .in_order()
+            .into_iter()
+            .map(|(t, i)| (t, rec.payload(t, i).unwrap().len()))
+            .collect();
+        assert_eq!(seen, sizes);
         assert_eq!(rec.count(RecordedTopic::Command), 2);
         assert_eq!(
             rec.in_order(),

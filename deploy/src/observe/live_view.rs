@@ -130,27 +130,6 @@ impl LiveView {
     }
 }
 
-/// The nice value of the view's thread, and so of the server's threads it starts (Linux
-/// threads inherit it): on a machine the set shares, the set's processes come first.
-const VIEW_NICE: libc::c_int = 10;
-
-/// Lowers this thread's scheduling priority to [`VIEW_NICE`]; a refusal only means the
-/// view competes at normal priority, so it is logged, not fatal.
-fn lower_priority() {
-    // SAFETY: gettid and setpriority take no pointers; PRIO_PROCESS with a thread id sets
-    // that thread's nice value on Linux.
-    let r = unsafe {
-        let tid = libc::gettid();
-        libc::setpriority(libc::PRIO_PROCESS, tid as libc::id_t, VIEW_NICE)
-    };
-    if r != 0 {
-        tracing::warn!(
-            "the live view runs at normal priority: setpriority: {}",
-            std::io::Error::last_os_error()
-        );
-    }
-}
-
 fn serve(
     setup: EpisodeSetup,
     instance: &Instance,
@@ -158,12 +137,12 @@ fn serve(
     stop: &AtomicBool,
     ready: std::sync::mpsc::Sender<Result<()>>,
 ) -> Result<LiveSummary> {
-    lower_priority();
+    crate::observe::lower_priority("the live view");
     let opened = (|| -> Result<_> {
         let ctx = Context::new();
         let frames = ArmFrames::new(&setup.arm)?;
         let scene = Scene::new(&setup, frames.root());
-        let channels = EpisodeChannels::open(&ctx, frames, scene, Vec::new())?;
+        let channels = EpisodeChannels::open(&ctx, frames, scene, false)?;
         let server = ctx
             .websocket_server()
             .name("disasm")

@@ -45,6 +45,11 @@ pub fn camera_frame(camera: CameraId) -> &'static str {
     }
 }
 
+/// Nanoseconds since the epoch of a Foxglove time stamp.
+fn ns_of(s: &foxglove::messages::Timestamp) -> u64 {
+    u64::from(s.sec()) * 1_000_000_000 + u64::from(s.nsec())
+}
+
 /// A JSON channel with a JSON schema, for the series Foxglove plots.
 struct JsonChannel(Arc<RawChannel>);
 
@@ -92,7 +97,7 @@ struct SafetyCounts {
 }
 
 /// Every channel of an episode, and what the messages seen so far imply (the scene, the
-/// safety counts, the plans still to log).
+/// safety counts, the log lines held for a file).
 pub struct EpisodeChannels {
     frames: ArmFrames,
     scene: Scene,
@@ -114,21 +119,23 @@ pub struct EpisodeChannels {
     truth: JsonChannel,
     log: Channel<Log>,
     counts: SafetyCounts,
-    plans: std::collections::VecDeque<String>,
+    /// For a file: the log lines, held until the end, when the planner's plans are known
+    /// (each goal's line marked); `None` live, where lines go out at once.
+    held: Option<Vec<(Log, bool)>>,
     goals: u64,
     /// The newest tick seen: log lines never go back before it.
     now: u64,
 }
 
 impl EpisodeChannels {
-    /// Opens every channel on `ctx` for the arm of `frames` in the world of `scene`;
-    /// `plans` are the planner's chosen plans, one per goal in order (from its report;
-    /// empty when not known), logged with their goals.
+    /// Opens every channel on `ctx` for the arm of `frames` in the world of `scene`. For a
+    /// file (`hold_log`) the log lines are held until [`EpisodeChannels::finish_log`] puts
+    /// the plans beside their goals; live, they go out as they come.
     pub fn open(
         ctx: &Arc<Context>,
         frames: ArmFrames,
         scene: Scene,
-        plans: Vec<String>,
+        hold_log: bool,
     ) -> Result<Self> {
         let string_schema = serde_json::json!({
             "type": "object",
@@ -207,7 +214,7 @@ impl EpisodeChannels {
             frames,
             scene,
             counts: SafetyCounts::default(),
-            plans: plans.into(),
+            held: hold_log.then(Vec::new),
             goals: 0,
             now: 0,
         })
@@ -224,17 +231,52 @@ impl EpisodeChannels {
     /// A log line at `tick`, or at the newest tick seen when that is later (the planner's
     /// status names no tick of its own), so the log runs forward in robot time.
     fn line(&mut self, tick: u64, level: Level, name: &str, message: String) {
+        let log = self.log_line(tick, level, name, message);
+        self.emit(log, false);
+    }
+
+    /// A log line at `tick` or the newest tick seen, whichever is later.
+    fn log_line(&mut self, tick: u64, level: Level, name: &str, message: String) -> Log {
         let tick = tick.max(self.now);
         self.now = tick;
-        let log = Log {
+        Log {
             timestamp: Some(stamp(tick)),
             level: level as i32,
             message,
             name: name.to_owned(),
             file: String::new(),
             line: 0,
-        };
-        self.log.log_with_time(&log, tick_ns(tick));
+        }
+    }
+
+    /// Sends a log line, or holds it for [`EpisodeChannels::finish_log`] (`goal`: it is a
+    /// goal's, which its plan goes before).
+    fn emit(&mut self, log: Log, goal: bool) {
+        match &mut self.held {
+            Some(lines) => lines.push((log, goal)),
+            None => {
+                let t = log.timestamp.map_or(0, |s| ns_of(&s));
+                self.log.log_with_time(&log, t);
+            }
+        }
+    }
+
+    /// Writes the held log lines, each goal's after the plan it was chosen from: `plans`
+    /// are the planner's, one per executed step in order (from its report; empty when not
+    /// known).
+    pub fn finish_log(&mut self, plans: Vec<String>) {
+        let mut plans = plans.into_iter();
+        for (log, goal) in self.held.take().unwrap_or_default() {
+            let t = log.timestamp.map_or(0, |s| ns_of(&s));
+            if goal && let Some(plan) = plans.next() {
+                let line = Log {
+                    message: format!("plan: {plan}"),
+                    ..log.clone()
+                };
+                self.log.log_with_time(&line, t);
+            }
+            self.log.log_with_time(&log, t);
+        }
     }
 
     /// A robot state: the arm's transforms, its joint states and the plotted signals.
@@ -440,13 +482,10 @@ impl EpisodeChannels {
     pub fn goal(&mut self, g: &PrimitiveGoal) {
         let tick = g.header.tick;
         self.goals += 1;
-        if let Some(plan) = self.plans.pop_front() {
-            self.line(tick, Level::Info, "planner", format!("plan: {plan}"));
-        }
         let kind = PrimitiveKind::from_raw(g.kind)
             .map_or_else(|_| format!("kind {}", g.kind), |k| format!("{k:?}"));
         let p = g.target.position;
-        self.line(
+        let line = self.log_line(
             tick,
             Level::Info,
             "planner",
@@ -455,6 +494,7 @@ impl EpisodeChannels {
                 g.goal_id, g.bolt_index, p[0], p[1], p[2], g.timeout_ms
             ),
         );
+        self.emit(line, true);
     }
 
     /// A primitive's result.
@@ -607,7 +647,7 @@ mod tests {
         let frames = ArmFrames::new(&setup.arm).unwrap();
         let scene = Scene::new(&setup, frames.root());
         let ctx = Context::new();
-        let _channels = EpisodeChannels::open(&ctx, frames, scene, Vec::new()).unwrap();
+        let _channels = EpisodeChannels::open(&ctx, frames, scene, true).unwrap();
         for topic in &named {
             assert!(
                 ctx.get_channel_by_topic(topic).is_some(),

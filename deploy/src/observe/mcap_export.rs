@@ -16,7 +16,8 @@ use std::process::ExitCode;
 use anyhow::{Context as _, Result};
 use bytemuck::Pod;
 use foxglove::Context;
-use recording::{RecordedTopic, Recording};
+
+use recording::{RecordedTopic, Recording, RecordingHeader};
 use services::metrics::ProcessReport;
 use shared_types::{
     CoarseBolts, DepthFrame, GroundTruthSample, JointCommand, PlannerStatus, PredicateBelief,
@@ -65,66 +66,117 @@ pub fn plans_of(planner: &ProcessReport) -> Vec<String> {
         .collect()
 }
 
-fn message<T: Pod>(rec: &Recording, topic: RecordedTopic, i: usize) -> Result<T> {
-    rec.message::<T>(topic, i).with_context(|| {
-        format!(
-            "{}: record {i} of {} cannot be read as its type",
-            rec.path.display(),
-            topic.name()
-        )
-    })
+/// A record's payload as a `T`, a shortened frame zero-filled.
+fn decode<T: Pod>(topic: RecordedTopic, bytes: &[u8]) -> Result<T> {
+    let mut msg = T::zeroed();
+    bytemuck::bytes_of_mut(&mut msg)
+        .get_mut(..bytes.len())
+        .with_context(|| {
+            format!(
+                "a {} record of {} bytes is longer than its type",
+                topic.name(),
+                bytes.len()
+            )
+        })?
+        .copy_from_slice(bytes);
+    Ok(msg)
+}
+
+/// An MCAP file being written from a recording's records, fed in the recording's order.
+pub struct Exporter {
+    _ctx: std::sync::Arc<Context>,
+    channels: EpisodeChannels,
+    writer: foxglove::McapWriterHandle<BufWriter<std::fs::File>>,
+    out: PathBuf,
+    records: BTreeMap<&'static str, usize>,
+}
+
+impl Exporter {
+    /// Starts the file `out` for the episode of the recording `header` (read from
+    /// `source`, named in errors).
+    pub fn create(header: &RecordingHeader, source: &Path, out: &Path) -> Result<Self> {
+        let setup = EpisodeSetup::from_sim_args(&header.robot_side_args, header.episode.seed)
+            .with_context(|| format!("{}: rebuilding the episode's world", source.display()))?;
+        let frames = ArmFrames::new(&setup.arm)?;
+        let scene = Scene::new(&setup, frames.root());
+        let ctx = Context::new();
+        let mut channels = EpisodeChannels::open(&ctx, frames, scene, true)?;
+        let file = std::fs::File::create(out)
+            .with_context(|| format!("cannot create {}", out.display()))?;
+        let writer = ctx
+            .mcap_writer()
+            .create(BufWriter::with_capacity(1 << 20, file))
+            .with_context(|| format!("starting the MCAP file {}", out.display()))?;
+        channels.start(0);
+        Ok(Self {
+            _ctx: ctx,
+            channels,
+            writer,
+            out: out.to_owned(),
+            records: BTreeMap::new(),
+        })
+    }
+
+    /// Writes what the record `bytes` of `topic` becomes.
+    pub fn record(&mut self, topic: RecordedTopic, bytes: &[u8]) -> Result<()> {
+        *self.records.entry(topic.name()).or_insert(0) += 1;
+        let ch = &mut self.channels;
+        match topic {
+            RecordedTopic::State => ch.state(&decode::<RobotState>(topic, bytes)?),
+            RecordedTopic::Command => ch.command(&decode::<JointCommand>(topic, bytes)?),
+            RecordedTopic::Wrist | RecordedTopic::Global => {
+                ch.frame(&decode::<DepthFrame>(topic, bytes)?)
+            }
+            RecordedTopic::Belief => ch.belief(&decode::<PredicateBelief>(topic, bytes)?),
+            RecordedTopic::Goal => ch.goal(&decode::<PrimitiveGoal>(topic, bytes)?),
+            RecordedTopic::Feedback => {}
+            RecordedTopic::Result => ch.result(&decode::<PrimitiveResult>(topic, bytes)?),
+            RecordedTopic::Task => ch.task(&decode::<TaskSpec>(topic, bytes)?),
+            RecordedTopic::Status => ch.status(&decode::<PlannerStatus>(topic, bytes)?),
+            RecordedTopic::Control => ch.control(&decode::<SimControl>(topic, bytes)?),
+            RecordedTopic::Truth => ch.truth(&decode::<GroundTruthSample>(topic, bytes)?),
+            RecordedTopic::Survey => ch.survey_request(&decode::<SurveyRequest>(topic, bytes)?),
+            RecordedTopic::Bolts => ch.survey(&decode::<CoarseBolts>(topic, bytes)?),
+        }
+        Ok(())
+    }
+
+    /// Writes the log with the planner's `plans` beside their goals and closes the file.
+    pub fn finish(mut self, plans: Vec<String>) -> Result<ExportSummary> {
+        self.channels.finish_log(plans);
+        let out = self.out;
+        let mut file = self
+            .writer
+            .close()
+            .with_context(|| format!("finishing the MCAP file {}", out.display()))?;
+        std::io::Write::flush(&mut file).with_context(|| format!("writing {}", out.display()))?;
+        drop(file);
+        let bytes = std::fs::metadata(&out)
+            .with_context(|| format!("reading back {}", out.display()))?
+            .len();
+        Ok(ExportSummary {
+            records: self.records,
+            bytes,
+        })
+    }
 }
 
 /// Writes the episode of the recording `rec` to the MCAP file `out`, the planner's `plans`
 /// logged with the goals.
 pub fn export(rec: &Path, out: &Path, plans: Vec<String>) -> Result<ExportSummary> {
     let rec = Recording::open(rec)?;
-    let header = &rec.header;
-    let setup = EpisodeSetup::from_sim_args(&header.robot_side_args, header.episode.seed)
-        .with_context(|| format!("{}: rebuilding the episode's world", rec.path.display()))?;
-    let frames = ArmFrames::new(&setup.arm)?;
-    let scene = Scene::new(&setup, frames.root());
-    let ctx = Context::new();
-    let mut channels = EpisodeChannels::open(&ctx, frames, scene, plans)?;
-    let file =
-        std::fs::File::create(out).with_context(|| format!("cannot create {}", out.display()))?;
-    let writer = ctx
-        .mcap_writer()
-        .create(BufWriter::with_capacity(1 << 20, file))
-        .with_context(|| format!("starting the MCAP file {}", out.display()))?;
-    channels.start(0);
-    let mut records = BTreeMap::new();
+    let mut exporter = Exporter::create(&rec.header, &rec.path, out)?;
     for (topic, i) in rec.in_order() {
-        *records.entry(topic.name()).or_insert(0) += 1;
-        match topic {
-            RecordedTopic::State => channels.state(&message::<RobotState>(&rec, topic, i)?),
-            RecordedTopic::Command => channels.command(&message::<JointCommand>(&rec, topic, i)?),
-            RecordedTopic::Wrist | RecordedTopic::Global => {
-                channels.frame(&message::<DepthFrame>(&rec, topic, i)?)
-            }
-            RecordedTopic::Belief => channels.belief(&message::<PredicateBelief>(&rec, topic, i)?),
-            RecordedTopic::Goal => channels.goal(&message::<PrimitiveGoal>(&rec, topic, i)?),
-            RecordedTopic::Feedback => {}
-            RecordedTopic::Result => channels.result(&message::<PrimitiveResult>(&rec, topic, i)?),
-            RecordedTopic::Task => channels.task(&message::<TaskSpec>(&rec, topic, i)?),
-            RecordedTopic::Status => channels.status(&message::<PlannerStatus>(&rec, topic, i)?),
-            RecordedTopic::Control => channels.control(&message::<SimControl>(&rec, topic, i)?),
-            RecordedTopic::Truth => channels.truth(&message::<GroundTruthSample>(&rec, topic, i)?),
-            RecordedTopic::Survey => {
-                channels.survey_request(&message::<SurveyRequest>(&rec, topic, i)?)
-            }
-            RecordedTopic::Bolts => channels.survey(&message::<CoarseBolts>(&rec, topic, i)?),
-        }
+        let bytes = rec.payload(topic, i).with_context(|| {
+            format!(
+                "{}: record {i} of {} is missing",
+                rec.path.display(),
+                topic.name()
+            )
+        })?;
+        exporter.record(topic, bytes)?;
     }
-    let mut file = writer
-        .close()
-        .with_context(|| format!("finishing the MCAP file {}", out.display()))?;
-    std::io::Write::flush(&mut file).with_context(|| format!("writing {}", out.display()))?;
-    drop(file);
-    let bytes = std::fs::metadata(out)
-        .with_context(|| format!("reading back {}", out.display()))?
-        .len();
-    Ok(ExportSummary { records, bytes })
+    exporter.finish(plans)
 }
 
 /// `disasm export`: converts the recording, prints what it wrote.

@@ -14,3 +14,25 @@ pub mod mcap_channels;
 pub mod mcap_export;
 pub mod mcap_run;
 pub mod scene_entities;
+
+/// The nice value of the threads that observe (the live view and its server, the MCAP
+/// writer of `run --mcap`; Linux threads inherit it): on a machine the set shares, the
+/// set's processes come first.
+const OBSERVER_NICE: libc::c_int = 10;
+
+/// Lowers the calling thread's scheduling priority to [`OBSERVER_NICE`]; a refusal only
+/// means `who` competes at normal priority, so it is logged, not fatal.
+pub(crate) fn lower_priority(who: &str) {
+    // SAFETY: gettid and setpriority take no pointers; PRIO_PROCESS with a thread id sets
+    // that thread's nice value on Linux.
+    let r = unsafe {
+        let tid = libc::gettid();
+        libc::setpriority(libc::PRIO_PROCESS, tid as libc::id_t, OBSERVER_NICE)
+    };
+    if r != 0 {
+        tracing::warn!(
+            "{who} runs at normal priority: setpriority: {}",
+            std::io::Error::last_os_error()
+        );
+    }
+}
