@@ -60,8 +60,8 @@ pub struct RunArgs {
     /// depth frames).
     #[arg(long)]
     record: Option<PathBuf>,
-    /// Also write the episode as an MCAP file for Foxglove when it ends (recorded as with
-    /// `--record`, then exported; docs/observing.md).
+    /// Also write the episode as an MCAP file for Foxglove (recorded as with `--record`
+    /// and exported while it is written; docs/observing.md).
     #[arg(long)]
     mcap: Option<PathBuf>,
     /// Serve the episode live to Foxglove over its WebSocket protocol on ADDR (default
