@@ -7,7 +7,11 @@
 //!   report and charts (`disasm trials`, `disasm figure6`), replaying a recording
 //!   (`disasm replay`), and the IPC benchmark (`disasm bench ipc`).
 //!
+//! - [`observe`]: looking at a run: its merged trace (`disasm run --trace`), the trace's
+//!   summary (`disasm trace-summary`).
+//!
 //! `launch` uses nothing of `experiments`.
 
 pub mod experiments;
 pub mod launch;
+pub mod observe;

@@ -57,6 +57,9 @@ enum Cmd {
         #[arg(required = true)]
         files: Vec<PathBuf>,
     },
+    /// The slowest ticks of a trace (`run --trace FILE`) with their phases, and every
+    /// hop's latency from the trace's flows.
+    TraceSummary(deploy::observe::trace_summary::TraceSummaryArgs),
     /// Benchmarks.
     Bench {
         #[command(subcommand)]
@@ -75,6 +78,9 @@ fn main() -> ExitCode {
         Cmd::RtCheck(args) => rt_check::command(&args),
         Cmd::Check { files } => Ok(run_command::check(&files)),
         Cmd::Bench { bench } => bench_ipc::command(&bench),
+        Cmd::TraceSummary(args) => {
+            deploy::observe::trace_summary::command(&args).map(|()| ExitCode::SUCCESS)
+        }
         Cmd::Chaos(args) => deploy::experiments::chaos::chaos(&args).map(|clean| {
             if clean {
                 ExitCode::SUCCESS

@@ -4,10 +4,11 @@
 
 use std::time::Duration;
 
-use services::clock::{monotonic_ns, since_ns};
+use services::clock::monotonic_ns;
 use services::inject::{InjectKind, Injection};
 use services::metrics::SequenceCount;
 use services::process::{BodyError, ProcessContext};
+use services::trace::{Hop, Phase};
 use services::{EpisodeFollower, LatencyHistogram, topics};
 use shared_types::{CoarseBolts, DepthFrame, PredicateBelief, SurveyRequest};
 
@@ -172,6 +173,9 @@ pub fn run(
     let mut nets_refused = 0u64;
     // The exact bits of every belief: equal hashes, equal perception of equal runs.
     let mut belief_hash = services::metrics::StreamHash::default();
+    // Spans of each frame (wait, perceive, publish), kept until the exit.
+    let mut trace = ctx.trace.thread("frame loop");
+    let mut wait_start = trace.now();
 
     let result: Result<(), BodyError> = loop {
         // Drained on every pass, also while idle: iceoryx2 completes a subscriber's connection
@@ -184,16 +188,21 @@ pub fn run(
             // A camera on another arm or tool than the mount this process was given: its
             // geometry would be wrong, so no belief at all.
             arm.check(&frame.arm)?;
-            let hop = since_ns(frame.header.stamp_ns);
-            let t0 = monotonic_ns();
+            let took = monotonic_ns();
             let out = belief_for_frame(frame, geometry, nets);
-            Ok::<_, Box<shared_types::ArmMismatch>>((hop, since_ns(t0), out))
+            let perceived = monotonic_ns();
+            let stamp = frame.header.stamp_ns;
+            Ok::<_, Box<shared_types::ArmMismatch>>((stamp, took, perceived, out))
         });
         match got {
             Ok(Some(Err(e))) => break Err(e.into()),
-            Ok(Some(Ok((hop_ns, compute_ns, out)))) => {
-                frame_hop.record_ns(hop_ns);
-                compute.record_ns(compute_ns);
+            Ok(Some(Ok((stamp, took, perceived, out)))) => {
+                frame_hop.record_ns(took.saturating_sub(stamp));
+                compute.record_ns(perceived.saturating_sub(took));
+                let tick = out.belief.header.tick;
+                trace.hop(Hop::FrameToPerception, tick, stamp, took);
+                trace.span(Phase::WaitFrame, tick, wait_start, took);
+                trace.span(Phase::Perceive, tick, took, perceived);
                 follower.heard();
                 wrist_frames += 1;
                 let belief = out.belief;
@@ -241,6 +250,10 @@ pub fn run(
                 if let Err(e) = belief_tx.send(&belief) {
                     break Err(e.into());
                 }
+                let published = trace.now();
+                trace.span(Phase::PublishBelief, tick, perceived, published);
+                trace.span(Phase::Tick, tick, wait_start, published);
+                wait_start = published;
             }
             Ok(None) => match follower.keep_waiting() {
                 Ok(true) => {}
@@ -255,6 +268,7 @@ pub fn run(
     while let Ok(Some(seq)) = global.frames.try_recv_with(|f| f.header.seq) {
         global.seq.push(seq);
     }
+    ctx.trace.keep(trace);
     let r = &mut ctx.report;
     r.count("wrist_frames", wrist_frames);
     r.count("global_frames", global.seq.received);

@@ -96,6 +96,7 @@ fn run(test: &str, ticks: u64, fail_at: Option<u64>) -> (Result<(), BodyError>, 
         participant: Participant::new(&instance, services::ROBOT_SIDE_NODE).unwrap(),
         stop: ShutdownFlag::never(),
         report: ProcessReport::new("robot", instance.as_str()),
+        trace: services::trace::TraceSink::off(),
     };
     let cfg = EpisodeConfig {
         ticks,

@@ -14,6 +14,7 @@ use std::time::Duration;
 
 use services::clock::{monotonic_ns, since_ns};
 use services::process::{BodyError, ProcessContext};
+use services::trace::{Hop, Phase};
 use services::{EpisodeFollower, LatencyHistogram, topics};
 
 use crate::controller::Controller;
@@ -95,6 +96,9 @@ pub fn run(
     let mut deadline_misses = 0u64;
     let mut goal_hash = services::metrics::StreamHash::default();
     let mut waiting_goal: Option<shared_types::PrimitiveGoal> = None;
+    // Spans of each tick (wait for the state, compute, publish), kept until the exit.
+    let mut trace = ctx.trace.thread("control loop");
+    let mut wait_start = trace.now();
 
     let result: Result<(), BodyError> = loop {
         match state_rx.recv_timeout(WAIT_SLICE) {
@@ -111,8 +115,11 @@ pub fn run(
                 if let Err(e) = arm.check(&state.arm) {
                     break Err(e.into());
                 }
-                state_hop.record_ns(since_ns(state.header.stamp_ns));
                 let woke = monotonic_ns();
+                state_hop.record_ns(woke.saturating_sub(state.header.stamp_ns));
+                let tick = state.header.tick;
+                trace.hop(Hop::StateToController, tick, state.header.stamp_ns, woke);
+                trace.span(Phase::WaitState, tick, wait_start, woke);
                 if let Some(prev) = last_wake {
                     period.record_ns(woke.saturating_sub(prev));
                 }
@@ -138,7 +145,9 @@ pub fn run(
                     goal_hash.add_u64(state.header.tick);
                 }
                 let out = controller.tick(&state, goal.as_ref());
-                compute.record_ns(since_ns(t0));
+                let computed = monotonic_ns();
+                compute.record_ns(computed.saturating_sub(t0));
+                trace.span(Phase::Control, tick, woke, computed);
                 let mut sent = Ok(());
                 for r in out.results.iter().flatten() {
                     results += 1;
@@ -156,6 +165,10 @@ pub fn run(
                 if let Err(e) = cmd_tx.send(&command) {
                     break Err(e.into());
                 }
+                let published = trace.now();
+                trace.span(Phase::PublishCommand, tick, computed, published);
+                trace.span(Phase::Tick, tick, wait_start, published);
+                wait_start = published;
                 // From the state's publication to our command's: what the robot side waited.
                 if since_ns(state.header.stamp_ns) > DEADLINE_NS {
                     deadline_misses += 1;
@@ -175,6 +188,7 @@ pub fn run(
         }
     };
 
+    ctx.trace.keep(trace);
     let r = &mut ctx.report;
     r.count("ticks", ticks);
     r.count("out_of_order_states", out_of_order);

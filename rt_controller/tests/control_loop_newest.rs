@@ -50,6 +50,7 @@ fn a_loop_that_finds_states_waiting_answers_the_newest_and_counts_the_others() {
                 participant: Participant::new(&instance, "rt_controller").expect("node"),
                 stop,
                 report: ProcessReport::new("rt_controller", instance.as_str()),
+                trace: services::trace::TraceSink::off(),
             };
             let ran = control_loop::run(&mut ctx, &model, id, WATCHDOG, WATCHDOG, None);
             (ran.map_err(|e| e.to_string()), ctx.report)

@@ -31,6 +31,14 @@ pub struct ProcessArgs {
     /// campaigns only.
     #[arg(long, hide = true)]
     pub inject: Option<crate::inject::Injection>,
+    /// Record the spans of every tick's phases and the hops of every message taken, and
+    /// write them to this file on exit (`disasm run --trace` merges the files of the set).
+    #[arg(long)]
+    pub trace: Option<PathBuf>,
+    /// Spans (and hops) each thread keeps with `--trace`; beyond it the oldest are dropped
+    /// and counted.
+    #[arg(long, default_value_t = crate::trace::DEFAULT_CAPACITY)]
+    pub trace_capacity: usize,
 }
 
 impl ProcessArgs {

@@ -23,6 +23,7 @@ pub mod process;
 pub mod realtime;
 pub mod shutdown;
 pub mod topics;
+pub mod trace;
 pub mod watchdog;
 
 pub use bus::{ConnectError, OpenError, Receiver, RecvError, SendError, Sender, TypeInfo};

@@ -7,6 +7,7 @@ use crate::cli::ProcessArgs;
 use crate::metrics::ProcessReport;
 use crate::participant::Participant;
 use crate::shutdown::ShutdownFlag;
+use crate::trace::TraceSink;
 
 /// Error type of a process body: anything displayable ends the process with exit code 1.
 pub type BodyError = Box<dyn std::error::Error + Send + Sync + 'static>;
@@ -19,6 +20,8 @@ pub struct ProcessContext {
     pub stop: ShutdownFlag,
     /// The report written on exit; the body fills in counters and latencies.
     pub report: ProcessReport,
+    /// Where the body's threads hand their traces; written on exit with `--trace`.
+    pub trace: TraceSink,
 }
 
 /// Runs `body` as process `name` of the set: sets up logging, applies the real-time flags,
@@ -102,6 +105,7 @@ pub fn run_as(
         participant,
         stop,
         report,
+        trace: TraceSink::new(args.trace.clone(), args.trace_capacity),
     };
     let result = body(&mut ctx);
     let code = match &result {
@@ -121,6 +125,9 @@ pub fn run_as(
         && let Err(e) = ctx.report.write(path)
     {
         tracing::error!("{name}: cannot write report {}: {e}", path.display());
+    }
+    if let Err(e) = ctx.trace.write(name) {
+        tracing::error!("{name}: cannot write its trace: {e}");
     }
     code
 }

@@ -21,11 +21,12 @@ use std::time::{Duration, Instant};
 use recording::{BusTap, RecordWriter, RecordedTopic, frame_bytes, message_bytes};
 use robot_side::EpisodeConfig;
 use robot_side::ports::{CameraPorts, RobotSidePorts, frame_buffers};
-use services::clock::{monotonic_ns, since_ns};
+use services::clock::monotonic_ns;
 use services::inject::InjectKind;
 use services::lockstep::{LockstepError, await_tick};
 use services::metrics::StreamHash;
 use services::process::{BodyError, ProcessContext};
+use services::trace::{Hop, Phase, ThreadTrace};
 use services::{LatencyHistogram, OpenError, ProcessReport, Receiver, Sender, topics};
 use shared_types::{
     CameraId, CoarseBolts, DepthFrame, GroundTruthSample, JointCommand, PlanState, PlannerStatus,
@@ -221,6 +222,8 @@ pub fn run_lockstep<P: Plant, T: BusTap>(
     // The exact bits of every state sent and command applied: equal hashes, equal runs.
     let mut state_hash = StreamHash::default();
     let mut command_hash = StreamHash::default();
+    // Spans of every tick's phases, kept until the episode is over.
+    let mut trace = ctx.trace.thread("lock-step");
 
     let result: Result<(), BodyError> = (|| {
         let task = plant.task_spec()?;
@@ -228,6 +231,7 @@ pub fn run_lockstep<P: Plant, T: BusTap>(
         tap.tap(RecordedTopic::Task, message_bytes(&task));
         let inject = cfg.inject;
         for tick in 0..cfg.ticks {
+            let tick_start = trace.now();
             let mut state = plant.measure(tick)?;
             if inject.is_some_and(|i| i.fires(InjectKind::NanState, tick)) {
                 tracing::warn!(
@@ -239,6 +243,8 @@ pub fn run_lockstep<P: Plant, T: BusTap>(
             let sent_at = monotonic_ns();
             state_tx.send(&state)?;
             tap.tap(RecordedTopic::State, message_bytes(&state));
+            let mut mark = trace.now();
+            trace.span(Phase::PublishState, tick, tick_start, mark);
             let camera_tick = tick % cfg.camera_period_ticks == 0
                 && !inject.is_some_and(|i| i.active(InjectKind::CameraStops, tick));
             if camera_tick {
@@ -252,15 +258,20 @@ pub fn run_lockstep<P: Plant, T: BusTap>(
                 tap.tap(RecordedTopic::Global, frame_bytes(&global_frame));
                 tap.tap(RecordedTopic::Truth, message_bytes(&truth));
                 frames += 1;
+                mark = phase_end(&mut trace, Phase::Render, tick, mark);
             }
             if wants("rt_controller") {
                 let cmd = await_tick(cmd_rx, tick, "rt_controller", cfg.peer_timeout, &ctx.stop)?;
+                let got = monotonic_ns();
                 if camera_tick {
-                    camera_round_trip.record_ns(since_ns(sent_at));
+                    camera_round_trip.record_ns(got.saturating_sub(sent_at));
                 } else {
-                    cmd_hop.record_ns(since_ns(cmd.header.stamp_ns));
-                    round_trip.record_ns(since_ns(sent_at));
+                    cmd_hop.record_ns(got.saturating_sub(cmd.header.stamp_ns));
+                    round_trip.record_ns(got.saturating_sub(sent_at));
                 }
+                trace.hop(Hop::CommandToSim, tick, cmd.header.stamp_ns, got);
+                trace.span(Phase::WaitCommand, tick, mark, got);
+                mark = got;
                 command_hash.add_f64s(&cmd.tau);
                 command_hash.add_f64s(&[cmd.spindle_setpoint]);
                 command_hash.add_u64(u64::from(cmd.spindle_mode));
@@ -274,8 +285,12 @@ pub fn run_lockstep<P: Plant, T: BusTap>(
             if camera_tick && wants("perception") {
                 let belief =
                     await_tick(belief_rx, tick, "perception", cfg.peer_timeout, &ctx.stop)?;
+                let got = monotonic_ns();
                 tap.tap(RecordedTopic::Belief, message_bytes(&belief));
-                belief_round_trip.record_ns(since_ns(sent_at));
+                belief_round_trip.record_ns(got.saturating_sub(sent_at));
+                trace.hop(Hop::BeliefToSim, tick, belief.header.stamp_ns, got);
+                trace.span(Phase::WaitBelief, tick, mark, got);
+                mark = got;
                 beliefs += 1;
             }
             if wants("planner") {
@@ -303,10 +318,13 @@ pub fn run_lockstep<P: Plant, T: BusTap>(
                     )?;
                     owed = false;
                     answers += 1;
+                    mark = phase_end(&mut trace, Phase::WaitPlanner, tick, mark);
                     if let PlannerAnswer::Finished(state) = answer {
                         plant.step();
                         ticks += 1;
                         finished = Some(state);
+                        let end = phase_end(&mut trace, Phase::Step, tick, mark);
+                        trace.span(Phase::Tick, tick, tick_start, end);
                         break;
                     }
                 } else {
@@ -318,9 +336,12 @@ pub fn run_lockstep<P: Plant, T: BusTap>(
             }
             plant.step();
             ticks += 1;
+            let end = phase_end(&mut trace, Phase::Step, tick, mark);
+            trace.span(Phase::Tick, tick, tick_start, end);
         }
         Ok(())
     })();
+    ctx.trace.keep(trace);
     if let Some(state) = finished {
         tracing::info!(?state, ticks, "the planner finished the episode");
     }
@@ -356,6 +377,13 @@ pub fn run_lockstep<P: Plant, T: BusTap>(
         belief_round_trip.summary(),
     ];
     result
+}
+
+/// Ends a span of `phase` that began at `start`, now; returns now (0 when not tracing).
+fn phase_end(trace: &mut ThreadTrace, phase: Phase, tick: u64, start: u64) -> u64 {
+    let now = trace.now();
+    trace.span(phase, tick, start, now);
+    now
 }
 
 /// How the planner answered.

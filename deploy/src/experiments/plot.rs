@@ -20,8 +20,9 @@ const FONT_CANDIDATES: &[&str] = &[
     "/usr/share/fonts/liberation-sans/LiberationSans-Regular.ttf",
 ];
 
-/// The font plotters draws text with, registered once per process as `sans-serif`.
-fn font() -> Result<(), String> {
+/// The font plotters draws text with, registered once per process as `sans-serif`; every
+/// chart of `disasm` calls this before drawing text.
+pub fn font() -> Result<(), String> {
     static FONT: OnceLock<Result<(), String>> = OnceLock::new();
     FONT.get_or_init(|| {
         let candidates: Vec<PathBuf> = match std::env::var_os("DISASM_FONT") {

@@ -14,6 +14,8 @@ use crate::launch::launch_option::LaunchArgs;
 use crate::launch::record::record_into;
 use crate::launch::summary::{self, RunProfile};
 use crate::launch::supervisor::{ChildOutput, RunOutcome, RunResult, run_set};
+use crate::observe::episode_plots::{self, EpisodeSeries};
+use crate::observe::trace_run::TraceRun;
 
 /// The options of `disasm run`.
 #[derive(Debug, clap::Args)]
@@ -58,6 +60,15 @@ pub struct RunArgs {
     /// depth frames).
     #[arg(long)]
     record: Option<PathBuf>,
+    /// Write a trace of the run here, for ui.perfetto.dev: a track per process and thread,
+    /// a span per tick phase, a flow per hop (see `disasm trace-summary`).
+    #[arg(long)]
+    trace: Option<PathBuf>,
+    /// Draw charts of the episode into this directory: joint torques, spindle torque
+    /// against the 5 Nm line, flange force, the beliefs (the episode is recorded for them,
+    /// into `--record`'s file or a temporary one).
+    #[arg(long)]
+    plots: Option<PathBuf>,
 }
 
 /// Runs the set of `launch` once as instance `instance` (a fresh one by default), its
@@ -111,10 +122,42 @@ pub fn run(args: &RunArgs) -> Result<ExitCode> {
             &["--method".to_owned(), method.clone()],
         )?;
     }
-    if let Some(file) = &args.record {
+    // The charts are drawn from the episode's recording: the user's, or one of our own.
+    let plot_source = match (&args.plots, &args.record) {
+        (None, _) => None,
+        (Some(_), Some(file)) => Some((file.clone(), false)),
+        (Some(_), None) => Some((
+            std::env::temp_dir().join(format!("disasm-plots-{}.rec", std::process::id())),
+            true,
+        )),
+    };
+    if let Some(file) = args.record.as_ref().or(plot_source.as_ref().map(|p| &p.0)) {
         record_into(&mut launch, file)?;
     }
+    let trace = match &args.trace {
+        Some(file) => Some(TraceRun::prepare(&mut launch, file)?),
+        None => None,
+    };
     let (result, instance) = run_once(&launch, args.instance.as_deref(), args.reports.as_ref())?;
+    if let (Some(t), Some(file)) = (trace, &args.trace) {
+        let stats = t.finish()?;
+        tracing::info!(
+            spans = stats.spans,
+            flows = stats.flows,
+            dropped = stats.dropped,
+            "trace written to {}",
+            file.display()
+        );
+    }
+    if let (Some(dir), Some((file, temporary))) = (&args.plots, &plot_source) {
+        let drawn = EpisodeSeries::read(file).and_then(|s| episode_plots::write(&s, dir));
+        if *temporary {
+            let _ = std::fs::remove_file(file);
+        }
+        for f in drawn? {
+            tracing::info!("chart written to {}", f.display());
+        }
+    }
     let machine = Machine::detect();
     if args.json {
         let episode = summary::episode(&result.reports, &result.robot_side);

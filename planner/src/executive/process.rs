@@ -28,7 +28,6 @@ pub fn run(
     startup: Duration,
     inject: Option<Injection>,
 ) -> std::result::Result<(), BodyError> {
-    use services::clock::since_ns;
     use services::{EpisodeFollower, LatencyHistogram, topics};
 
     let p = &ctx.participant;
@@ -55,11 +54,24 @@ pub fn run(
     // Since when a result has waited for the belief about its frame.
     let mut belief_wait: Option<std::time::Instant> = None;
     let mut silent = false;
+    // Spans of each decision (plan, publish) and the hops of the beliefs, kept until exit.
+    let mut trace = ctx.trace.thread("executive");
 
     let result: std::result::Result<(), BodyError> = loop {
         let mut heard = false;
+        let pass_start = trace.now();
+        // The newest belief taken on this pass, for the span of its taking.
+        let mut took: Option<u64> = None;
         while let Some(b) = belief_rx.try_recv()? {
-            hop.record_ns(since_ns(b.header.stamp_ns));
+            let now = services::clock::monotonic_ns();
+            hop.record_ns(now.saturating_sub(b.header.stamp_ns));
+            trace.hop(
+                services::trace::Hop::BeliefToPlanner,
+                b.header.tick,
+                b.header.stamp_ns,
+                now,
+            );
+            took = Some(b.header.tick);
             heard = true;
             if let Err(why) = b.check() {
                 refused_beliefs += 1;
@@ -70,6 +82,7 @@ pub fn run(
             }
             log.push(b);
         }
+        let drained = trace.now();
         if exec.is_none()
             && let Some(task) = task_rx.try_recv()?
         {
@@ -81,6 +94,8 @@ pub fn run(
             survey_answer = Some(a);
         }
         let mut decision = None;
+        // When the decision began and the tick it answers, for its span.
+        let mut deciding: Option<(u64, u64, u64)> = None;
         if let (Some(e), Some(belief)) = (exec.as_mut(), log.latest) {
             let t0 = services::clock::monotonic_ns();
             if !started {
@@ -132,7 +147,11 @@ pub fn run(
                 std::thread::sleep(POLL);
             }
             if decision.is_some() {
-                think.record_ns(since_ns(t0));
+                let decided = services::clock::monotonic_ns();
+                think.record_ns(decided.saturating_sub(t0));
+                // Named for the belief it decided on: the planner's ticks go forward with
+                // the beliefs.
+                deciding = Some((t0, decided, belief.header.tick));
             }
         } else {
             std::thread::sleep(POLL);
@@ -157,6 +176,20 @@ pub fn run(
             }
             None => {}
         }
+        // A pass that took beliefs or decided is a tick of the planner's track.
+        if took.is_some() || deciding.is_some() {
+            use services::trace::Phase;
+            let end = trace.now();
+            let tick = deciding.map_or(took.unwrap_or(0), |d| d.2);
+            if took.is_some() {
+                trace.span(Phase::TakeBeliefs, tick, pass_start, drained);
+            }
+            if let Some((t0, decided, _)) = deciding {
+                trace.span(Phase::Plan, tick, t0, decided);
+                trace.span(Phase::PublishDecision, tick, decided, end);
+            }
+            trace.span(Phase::Tick, tick, pass_start, end);
+        }
         if heard {
             follower.heard();
         } else {
@@ -173,6 +206,7 @@ pub fn run(
             }
         }
     };
+    ctx.trace.keep(trace);
     let r = &mut ctx.report;
     r.count("refused_beliefs", refused_beliefs);
     r.count("beliefs", log.seq.received);
