@@ -1,6 +1,7 @@
 //! The 1 kHz path allocates nothing of its own: a tick's worth of bus traffic and the
 //! controller's tick (robot model, primitive runner with a goal starting part-way, control
-//! law, safety layer), repeated 10,000 times, under a counting allocator; and what a camera
+//! law, safety layer) with its trace spans recorded into a wrapping ring, repeated 10,000
+//! times, under a counting allocator; and what a camera
 //! tick adds to the robot side's real-time loop, the snapshot of the scene (the simulator's
 //! and the model driver's) handed to the render thread, which renders on a thread of its own
 //! (allocations are counted per thread).
@@ -19,6 +20,7 @@ use iceoryx2::prelude::*;
 use robot_model::RobotModel;
 use robot_side::{EpisodeConfig, RenderThread, RobotHardware};
 use rt_controller::controller::Controller;
+use services::trace::{Hop, Phase, ThreadTrace};
 use services::{Instance, LatencyHistogram, Participant, ShutdownFlag, topics};
 use shared_types::primitive_params::ApproachParams;
 use shared_types::{Header, NUM_JOINTS, Pose, PrimitiveGoal, PrimitiveKind, RobotState};
@@ -135,6 +137,9 @@ fn ten_thousand_ticks_of_send_receive_and_control_allocate_nothing_of_their_own(
         bolt_index: 0,
     };
     let mut hop = LatencyHistogram::new("hop");
+    // Traced as `--trace` traces the control loop, into a ring small enough to wrap.
+    let mut trace = ThreadTrace::for_this_thread("control loop", 4096);
+    let mut wait_start = trace.now();
 
     let mut tick_once = |tick: u64| {
         let mut state = RobotState::at_rest(tick, q0);
@@ -144,10 +149,19 @@ fn ten_thousand_ticks_of_send_receive_and_control_allocate_nothing_of_their_own(
             .recv_timeout(Duration::from_secs(1))
             .unwrap()
             .unwrap();
-        hop.record_ns(services::clock::since_ns(got.header.stamp_ns));
+        let woke = services::clock::monotonic_ns();
+        hop.record_ns(woke.saturating_sub(got.header.stamp_ns));
+        trace.hop(Hop::StateToController, tick, got.header.stamp_ns, woke);
+        trace.span(Phase::WaitState, tick, wait_start, woke);
         let goal = (tick == 5_000).then_some(&approach);
         let out = controller.tick(&got, goal);
+        let computed = trace.now();
+        trace.span(Phase::Control, tick, woke, computed);
         cmd_tx.send(&out.command).unwrap();
+        let published = trace.now();
+        trace.span(Phase::PublishCommand, tick, computed, published);
+        trace.span(Phase::Tick, tick, wait_start, published);
+        wait_start = published;
         let back = cmd_rx
             .recv_timeout(Duration::from_secs(1))
             .unwrap()
@@ -168,6 +182,11 @@ fn ten_thousand_ticks_of_send_receive_and_control_allocate_nothing_of_their_own(
         allocated as i64 - upstream as i64
     );
     assert_eq!(hop.count(), 100 + ticks);
+    // Four spans a tick, the ring keeping the newest 4,096 of them.
+    assert_eq!(
+        (trace.spans().len() as u64, trace.spans().dropped()),
+        (4096, 4 * (100 + ticks) - 4096)
+    );
     assert_eq!(
         controller.runner().running().map(|(_, id)| id),
         Some(1),
