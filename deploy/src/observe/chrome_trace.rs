@@ -60,7 +60,12 @@ pub fn read_parts(dir: &Path) -> Result<Vec<ProcessTrace>> {
             .and_then(|n| n.to_str())
             .is_some_and(|n| n.ends_with(".trace.json"))
         {
-            parts.push(ProcessTrace::read(&path).map_err(anyhow::Error::msg)?);
+            // Read whole, then parsed: several times faster than parsing from a reader.
+            let bytes =
+                std::fs::read(&path).with_context(|| format!("reading {}", path.display()))?;
+            let part: ProcessTrace = serde_json::from_slice(&bytes)
+                .with_context(|| format!("{}: not a process trace", path.display()))?;
+            parts.push(part);
         }
     }
     parts.sort_by_key(|p| track_rank(&p.process));

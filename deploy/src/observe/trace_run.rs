@@ -43,9 +43,11 @@ impl TraceRun {
 
     /// Merges the parts the processes wrote into the trace file, then removes them.
     pub fn finish(self) -> Result<MergeStats> {
+        let started = std::time::Instant::now();
         let parts = chrome_trace::read_parts(&self.parts)?;
         let stats = chrome_trace::write(&parts, &self.out);
         let _ = std::fs::remove_dir_all(&self.parts);
+        tracing::info!("trace merged in {:.3} s", started.elapsed().as_secs_f64());
         stats
     }
 }

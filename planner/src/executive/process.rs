@@ -179,7 +179,12 @@ pub fn run(
         // A pass that took beliefs or decided is a tick of the planner's track.
         if took.is_some() || deciding.is_some() {
             use services::trace::Phase;
-            let end = trace.now();
+            // A pass that only took beliefs ends with their taking, not with its waits.
+            let end = if deciding.is_some() {
+                trace.now()
+            } else {
+                drained
+            };
             let tick = deciding.map_or(took.unwrap_or(0), |d| d.2);
             if took.is_some() {
                 trace.span(Phase::TakeBeliefs, tick, pass_start, drained);
