@@ -333,7 +333,13 @@ fn a_traced_run_has_nested_ordered_spans_of_all_four_processes_and_flows_matchin
     assert!(lines[0].starts_with("slowest 3 of "), "{}", out.stdout);
     let ms: Vec<f64> = lines[2..5]
         .iter()
-        .map(|l| l.split_whitespace().nth(3).unwrap().parse().unwrap())
+        // Thread names may hold spaces: the busy time is the first number with a point.
+        .map(|l| {
+            l.split_whitespace()
+                .find(|w| w.contains('.'))
+                .and_then(|w| w.parse().ok())
+                .unwrap_or_else(|| panic!("no busy time in {l:?}"))
+        })
         .collect();
     assert!(ms[0] >= ms[1] && ms[1] >= ms[2], "{}", out.stdout);
     let state_hops = lines
@@ -368,4 +374,50 @@ fn a_file_that_is_not_a_trace_is_refused_by_name() {
         "{}",
         out.stderr
     );
+}
+
+#[test]
+fn plots_of_an_episode_are_four_png_charts_of_the_chart_size() {
+    let dir = scratch("episode_plots");
+    let plots = dir.join("plots");
+    let instance = unique_instance("plots");
+    let out = start(
+        &bin("disasm"),
+        &[
+            "run",
+            "--seed",
+            "3",
+            "--scenario",
+            "accurate",
+            "--instance",
+            &instance,
+            "--plots",
+            &plots.display().to_string(),
+        ],
+        &dir,
+        "run",
+    )
+    .finish(WATCHDOG);
+    assert!(out.status.success(), "the run failed:\n{}", out.stderr);
+    for chart in ["joint_torques", "spindle_torque", "flange_force", "beliefs"] {
+        let png = std::fs::read(plots.join(format!("{chart}.png")))
+            .unwrap_or_else(|e| panic!("{chart}.png: {e}"));
+        assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n", "{chart}.png is not a PNG");
+        // The IHDR chunk follows the signature: width and height, big-endian.
+        let size = |at: usize| u32::from_be_bytes(png[at..at + 4].try_into().unwrap());
+        assert_eq!((size(16), size(20)), (900, 420), "{chart}.png");
+        assert!(
+            png.len() > 10_000,
+            "{chart}.png is nearly empty: {} bytes",
+            png.len()
+        );
+    }
+    // The temporary recording the charts were drawn from is gone.
+    let left: Vec<_> = std::fs::read_dir(std::env::temp_dir())
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().ends_with(".rec"))
+        .filter(|e| e.file_name().to_string_lossy().starts_with("disasm-plots-"))
+        .collect();
+    assert!(left.is_empty(), "recordings left behind: {left:?}");
 }

@@ -132,7 +132,13 @@ pub fn run(args: &RunArgs) -> Result<ExitCode> {
         )),
     };
     if let Some(file) = args.record.as_ref().or(plot_source.as_ref().map(|p| &p.0)) {
-        record_into(&mut launch, file)?;
+        record_into(&mut launch, file).with_context(|| {
+            if args.plots.is_some() {
+                "--plots draws the episode from its recording"
+            } else {
+                "--record"
+            }
+        })?;
     }
     let trace = match &args.trace {
         Some(file) => Some(TraceRun::prepare(&mut launch, file)?),
