@@ -7,8 +7,9 @@
 //!   report and charts (`disasm trials`, `disasm figure6`), replaying a recording
 //!   (`disasm replay`), and the IPC benchmark (`disasm bench ipc`).
 //!
-//! - [`observe`]: the episode for Foxglove, as an MCAP file or live (`disasm export`,
-//!   `disasm run --mcap`, `disasm run --foxglove`).
+//! - [`observe`]: looking at a run: the episode for Foxglove, as an MCAP file or live
+//!   (`disasm export`, `disasm run --mcap`, `disasm run --foxglove`), its merged trace
+//!   (`disasm run --trace`, `disasm trace-summary`) and its charts (`disasm run --plots`).
 //!
 //! `launch` uses nothing of `experiments`.
 

@@ -14,8 +14,10 @@ use crate::launch::launch_option::LaunchArgs;
 use crate::launch::record::record_into;
 use crate::launch::summary::{self, RunProfile};
 use crate::launch::supervisor::{ChildOutput, RunOutcome, RunResult, run_set};
+use crate::observe::episode_plots::{self, EpisodeSeries};
 use crate::observe::live_view::LiveView;
 use crate::observe::mcap_run::McapJob;
+use crate::observe::trace_run::TraceRun;
 
 /// The options of `disasm run`.
 #[derive(Debug, clap::Args)]
@@ -68,6 +70,15 @@ pub struct RunArgs {
     /// 127.0.0.1:8765); the set never waits for the viewer (docs/observing.md).
     #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = crate::observe::live_view::DEFAULT_ADDR)]
     foxglove: Option<std::net::SocketAddr>,
+    /// Write a trace of the run here, for ui.perfetto.dev: a track per process and thread,
+    /// a span per tick phase, a flow per hop (see `disasm trace-summary`).
+    #[arg(long)]
+    trace: Option<PathBuf>,
+    /// Draw charts of the episode into this directory: joint torques, spindle torque
+    /// against the 5 Nm line, flange force, the beliefs (the episode is recorded for them,
+    /// into `--record`'s file or a temporary one).
+    #[arg(long)]
+    plots: Option<PathBuf>,
 }
 
 /// Runs the set of `launch` once as instance `instance` (a fresh one by default), its
@@ -121,14 +132,38 @@ pub fn run(args: &RunArgs) -> Result<ExitCode> {
             &["--method".to_owned(), method.clone()],
         )?;
     }
-    if let Some(file) = &args.record {
-        record_into(&mut launch, file)?;
+    // The charts are drawn from the episode's recording: the user's, or one of our own.
+    let plot_source = match (&args.plots, &args.record) {
+        (None, _) => None,
+        (Some(_), Some(file)) => Some((file.clone(), false)),
+        (Some(_), None) => Some((
+            std::env::temp_dir().join(format!("disasm-plots-{}.rec", std::process::id())),
+            true,
+        )),
+    };
+    if let Some(file) = args.record.as_ref().or(plot_source.as_ref().map(|p| &p.0)) {
+        record_into(&mut launch, file).with_context(|| {
+            if args.plots.is_some() {
+                "--plots draws the episode from its recording"
+            } else {
+                "--record"
+            }
+        })?;
     }
+    // The MCAP file follows the episode's recording: the user's, the plots', or its own.
+    let recorded = args
+        .record
+        .as_deref()
+        .or(plot_source.as_ref().map(|p| p.0.as_path()));
     let mcap = args
         .mcap
         .as_deref()
-        .map(|out| McapJob::prepare(&mut launch, out, args.record.as_deref()))
+        .map(|out| McapJob::prepare(&mut launch, out, recorded))
         .transpose()?;
+    let trace = match &args.trace {
+        Some(file) => Some(TraceRun::prepare(&mut launch, file)?),
+        None => None,
+    };
     let (result, instance) = match args.foxglove {
         Some(addr) => {
             let name = args
@@ -146,8 +181,27 @@ pub fn run(args: &RunArgs) -> Result<ExitCode> {
         }
         None => run_once(&launch, args.instance.as_deref(), args.reports.as_ref())?,
     };
+    if let (Some(t), Some(file)) = (trace, &args.trace) {
+        let stats = t.finish()?;
+        tracing::info!(
+            spans = stats.spans,
+            flows = stats.flows,
+            dropped = stats.dropped,
+            "trace written to {}",
+            file.display()
+        );
+    }
     // A run whose MCAP file could not be written fails, after its own report.
     let mcap_failed = mcap.map(|job| job.finish(&result)).and_then(|r| r.err());
+    if let (Some(dir), Some((file, temporary))) = (&args.plots, &plot_source) {
+        let drawn = EpisodeSeries::read(file).and_then(|s| episode_plots::write(&s, dir));
+        if *temporary {
+            let _ = std::fs::remove_file(file);
+        }
+        for f in drawn? {
+            tracing::info!("chart written to {}", f.display());
+        }
+    }
     let machine = Machine::detect();
     if args.json {
         let episode = summary::episode(&result.reports, &result.robot_side);
