@@ -46,8 +46,9 @@ fn table(report: &Path) -> Vec<String> {
 #[test]
 fn trials_run_in_two_parts_merge_into_the_rows_of_one_run() {
     let dir = scratch("shard-trials");
-    let sweep = |out: &str, extra: &[&str]| {
-        let mut args = vec![
+    // The sweep's command into `out`, with `extra` options.
+    let sweep_args = |out: &Path, extra: &[&str]| -> Vec<String> {
+        let mut args: Vec<String> = [
             "trials",
             "--method",
             "classic",
@@ -60,11 +61,20 @@ fn trials_run_in_two_parts_merge_into_the_rows_of_one_run() {
             "--jobs",
             "2",
             "--out",
-        ];
-        let path = dir.join(out).to_str().expect("utf-8 path").to_owned();
-        args.push(&path);
-        args.extend_from_slice(extra);
-        disasm(&dir, out, &args)
+        ]
+        .map(String::from)
+        .into();
+        args.push(out.to_str().expect("utf-8 path").to_owned());
+        args.extend(extra.iter().map(|a| (*a).to_owned()));
+        args
+    };
+    let sweep = |out: &str, extra: &[&str]| {
+        let args = sweep_args(&dir.join(out), extra);
+        disasm(
+            &dir,
+            out,
+            &args.iter().map(String::as_str).collect::<Vec<_>>(),
+        )
     };
     sweep("whole", &[]);
     let part = sweep("part1", &["--shard", "1/2"]);
@@ -120,28 +130,9 @@ fn trials_run_in_two_parts_merge_into_the_rows_of_one_run() {
     );
     assert!(!dir.join("half/trials.csv").exists());
     // A resumed part must be the same part.
-    let run = start(
-        &bin("disasm"),
-        &[
-            "trials",
-            "--method",
-            "classic",
-            "--sigma-mm",
-            "0,5",
-            "--trials",
-            "3",
-            "--seed",
-            "10",
-            "--out",
-            &part1,
-            "--resume",
-            "--shard",
-            "2/2",
-        ],
-        &dir,
-        "resume-other-part",
-    )
-    .finish(WATCHDOG);
+    let again = sweep_args(&dir.join("part1"), &["--resume", "--shard", "2/2"]);
+    let again: Vec<&str> = again.iter().map(String::as_str).collect();
+    let run = start(&bin("disasm"), &again, &dir, "resume-other-part").finish(WATCHDOG);
     assert!(!run.status.success());
     assert!(
         run.stderr.contains("shard: '1/2' then, '2/2' now"),
