@@ -55,7 +55,7 @@ SlurmctldHost=localhost
 AuthType=auth/munge
 SlurmUser=root
 ProctrackType=proctrack/linuxproc
-TaskPlugin=task/none
+TaskPlugin=task/affinity
 JobAcctGatherType=jobacct_gather/none
 AccountingStorageType=accounting_storage/none
 SelectType=select/cons_tres
@@ -151,7 +151,7 @@ EOF
 
 if $linear; then
     # One part of a larger sweep on one CPU, then two parts side by side on two.
-    big=(trials --method neurosymbolic --sigma-mm 2 --trials 16 --seed 100)
+    big=(trials --method neurosymbolic --sigma-mm 2 --trials 24 --seed 100)
     t0=$(date +%s.%N)
     j1=$(sbatch --parsable --wait --array=1-1 --cpus-per-task=1 \
         "$repo/deploy/slurm/campaign-array.sbatch" "$work/one" "${big[@]}")
@@ -159,10 +159,21 @@ if $linear; then
     j2=$(sbatch --parsable --wait --array=1-2 --cpus-per-task=1 \
         "$repo/deploy/slurm/campaign-array.sbatch" "$work/two" "${big[@]}")
     t2=$(date +%s.%N)
-    python3 -c "
-one, two = $t1 - $t0, $t2 - $t1
-print(f'slurm_campaign: 16 episodes as 1 part on 1 CPU {one:.1f} s, as 2 parts on 2 CPUs {two:.1f} s: {100 * two / one:.0f} % (goal: at most 55 %)')
-"
+    # The parts' own wall times (summary.json, the command's start to its end): the campaign
+    # is as long as its longest part. The sbatch round trips, which include the scheduler's
+    # latency, are printed beside them.
+    python3 - "$work" "$t0" "$t1" "$t2" <<'EOF'
+import json, sys
+from pathlib import Path
+work = Path(sys.argv[1])
+t0, t1, t2 = map(float, sys.argv[2:5])
+wall = lambda d: json.loads((d / "summary.json").read_text())["wall_s"]
+one = wall(work / "one/part-1")
+two = max(wall(p) for p in (work / "two").glob("part-*"))
+print(f"slurm_campaign: 24 episodes as 1 part on 1 CPU {one:.1f} s, as 2 parts on 2 CPUs "
+      f"{two:.1f} s (the longer part): {100 * two / one:.0f} % (goal: at most 55 %); "
+      f"sbatch --wait round trips {t1 - t0:.1f} s and {t2 - t1:.1f} s")
+EOF
     : "$j1" "$j2"
 fi
 echo "slurm_campaign: passed"
