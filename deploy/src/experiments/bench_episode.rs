@@ -9,13 +9,13 @@
 //! the time they wait on one another in lock-step.
 
 use std::path::Path;
-use std::process::{Command, ExitCode};
+use std::process::ExitCode;
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use services::{Instance, ShutdownFlag};
 
-use crate::launch::binaries::resolve_binary;
+use crate::launch::binaries::{json_of, resolve_binary};
 use crate::launch::launch_file::{LaunchFile, add_args};
 use crate::launch::launch_option::LaunchArgs;
 use crate::launch::record::record_into;
@@ -137,21 +137,10 @@ fn one(launch: &LaunchFile, dir: &Path, k: usize, stop: &ShutdownFlag) -> Result
         .find(|p| p.name == "sim")
         .context("the launch file has no 'sim' process")?;
     let binary = resolve_binary(&sim.binary)?;
-    let out = Command::new(&binary)
-        .arg("drive")
-        .arg(&rec)
-        .arg("--json")
-        .output()
-        .with_context(|| format!("starting {}", binary.display()))?;
-    if !out.status.success() {
-        bail!(
-            "{} drive failed: {}",
-            binary.display(),
-            String::from_utf8_lossy(&out.stderr).trim()
-        );
-    }
-    let report: serde_json::Value = serde_json::from_slice(&out.stdout)
-        .with_context(|| format!("reading what {} drive printed", binary.display()))?;
+    let report: serde_json::Value = json_of(
+        &binary,
+        &["drive".as_ref(), rec.as_os_str(), "--json".as_ref()],
+    )?;
     if let Some(tick) = report["first_state_difference"].as_u64() {
         bail!(
             "the simulator alone did not step the recorded episode: its state differs from \

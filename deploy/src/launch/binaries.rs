@@ -34,6 +34,35 @@ pub enum FindBinaryError {
     },
 }
 
+/// Runs `binary` with `args` to its end and reads what it printed on stdout as JSON: how the
+/// launcher asks a process binary a question (`sim scene`, `sim drive`) without linking it.
+/// A failed run is an error naming the binary, with its stderr.
+pub fn json_of<T: serde::de::DeserializeOwned>(
+    binary: &Path,
+    args: &[&std::ffi::OsStr],
+) -> anyhow::Result<T> {
+    use anyhow::Context as _;
+    let out = std::process::Command::new(binary)
+        .args(args)
+        .output()
+        .with_context(|| format!("starting {}", binary.display()))?;
+    if !out.status.success() {
+        anyhow::bail!(
+            "{} {}: {}",
+            binary.display(),
+            args.first().map_or("".into(), |a| a.to_string_lossy()),
+            String::from_utf8_lossy(&out.stderr).trim()
+        );
+    }
+    serde_json::from_slice(&out.stdout).with_context(|| {
+        format!(
+            "reading what {} {} printed",
+            binary.display(),
+            args.first().map_or("".into(), |a| a.to_string_lossy())
+        )
+    })
+}
+
 /// Finds the binary `binary` of a launch file's process.
 ///
 /// A bare name is looked up next to the running `disasm` (`std::env::current_exe()`'s

@@ -6,7 +6,6 @@
 //! fix it, so the launcher neither links the simulator nor reads its options a second time.
 
 use std::path::Path;
-use std::process::Command;
 
 use anyhow::{Context, Result, bail};
 use robot_model::ArmDescription;
@@ -29,21 +28,9 @@ impl EpisodeSetup {
         if sim_args.iter().any(|a| a == "--replay") {
             bail!("the simulator replayed a recording; export the recording it played instead");
         }
-        let out = Command::new(sim)
-            .arg("scene")
-            .arg("--")
-            .args(sim_args)
-            .output()
-            .with_context(|| format!("starting {}", sim.display()))?;
-        if !out.status.success() {
-            bail!(
-                "{} scene: {}",
-                sim.display(),
-                String::from_utf8_lossy(&out.stderr).trim()
-            );
-        }
-        let scene: SceneStart = serde_json::from_slice(&out.stdout)
-            .with_context(|| format!("reading what {} scene printed", sim.display()))?;
+        let mut args: Vec<&std::ffi::OsStr> = vec!["scene".as_ref(), "--".as_ref()];
+        args.extend(sim_args.iter().map(std::ffi::OsStr::new));
+        let scene: SceneStart = crate::launch::binaries::json_of(sim, &args)?;
         Self::of(scene)
     }
 

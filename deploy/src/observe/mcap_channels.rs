@@ -300,26 +300,10 @@ impl EpisodeChannels {
             })
             .collect();
         self.tf.log_with_time(&FrameTransforms { transforms }, t);
-        let joints = self
-            .frames
-            .joint_names()
-            .iter()
-            .enumerate()
-            .map(|(i, name)| JointState {
-                name: name.clone(),
-                position: Some(s.q[i]),
-                velocity: Some(s.qd[i]),
-                acceleration: None,
-                effort: Some(s.tau_measured[i]),
-            })
-            .collect();
-        self.joint_states.log_with_time(
-            &JointStates {
-                timestamp: Some(stamp(tick)),
-                joints,
-            },
-            t,
-        );
+        let joints = self.joints(tick, |i| {
+            (Some(s.q[i]), Some(s.qd[i]), Some(s.tau_measured[i]))
+        });
+        self.joint_states.log_with_time(&joints, t);
         self.spindle.log(
             tick,
             &serde_json::json!({
@@ -352,26 +336,37 @@ impl EpisodeChannels {
     /// A joint command: the commanded torques as the joints' effort.
     pub fn command(&mut self, c: &JointCommand) {
         let tick = c.header.tick;
+        let joints = self.joints(tick, |i| (None, None, Some(c.tau[i])));
+        self.joint_commands.log_with_time(&joints, tick_ns(tick));
+    }
+
+    /// The arm's joints at `tick`, each named, with what `value` gives for joint `i`:
+    /// (position, velocity, effort).
+    fn joints(
+        &self,
+        tick: u64,
+        value: impl Fn(usize) -> (Option<f64>, Option<f64>, Option<f64>),
+    ) -> JointStates {
         let joints = self
             .frames
             .joint_names()
             .iter()
             .enumerate()
-            .map(|(i, name)| JointState {
-                name: name.clone(),
-                position: None,
-                velocity: None,
-                acceleration: None,
-                effort: Some(c.tau[i]),
+            .map(|(i, name)| {
+                let (position, velocity, effort) = value(i);
+                JointState {
+                    name: name.clone(),
+                    position,
+                    velocity,
+                    acceleration: None,
+                    effort,
+                }
             })
             .collect();
-        self.joint_commands.log_with_time(
-            &JointStates {
-                timestamp: Some(stamp(tick)),
-                joints,
-            },
-            tick_ns(tick),
-        );
+        JointStates {
+            timestamp: Some(stamp(tick)),
+            joints,
+        }
     }
 
     /// A depth frame: the image (depth in m, 0 without a return), its calibration and the
