@@ -303,3 +303,20 @@ pub fn counter(report: &serde_json::Value, name: &str) -> u64 {
         .as_u64()
         .unwrap_or_else(|| panic!("counter {name} in {report}"))
 }
+
+/// A Python (`$MCAP_PYTHON`, else `python3`) that imports every one of `modules`, for the
+/// tests whose independent reference is a Python package; `Err` says what is missing and
+/// how to install it (`install`, a pip command line).
+pub fn python_with(modules: &[&str], install: &str) -> Result<String, String> {
+    let python = std::env::var("MCAP_PYTHON").unwrap_or_else(|_| "python3".to_owned());
+    let probe = Command::new(&python)
+        .args(["-c", &format!("import {}", modules.join(", "))])
+        .output();
+    match probe {
+        Ok(o) if o.status.success() => Ok(python),
+        _ => Err(format!(
+            "{python} cannot import {} ({install})",
+            modules.join(" and ")
+        )),
+    }
+}

@@ -15,17 +15,10 @@ use system_tests::*;
 const WATCHDOG: Duration = Duration::from_secs(120);
 
 fn client_python() -> Result<String, String> {
-    let python = std::env::var("MCAP_PYTHON").unwrap_or_else(|_| "python3".to_owned());
-    let probe = Command::new(&python)
-        .args(["-c", "import websockets, google.protobuf"])
-        .output();
-    match probe {
-        Ok(o) if o.status.success() => Ok(python),
-        _ => Err(format!(
-            "{python} cannot import websockets and google.protobuf \
-             (python3 -m pip install websockets mcap-protobuf-support==0.6.0)"
-        )),
-    }
+    python_with(
+        &["websockets", "google.protobuf"],
+        "python3 -m pip install websockets mcap-protobuf-support==0.6.0",
+    )
 }
 
 /// A port nobody listens on now.

@@ -11,7 +11,6 @@ use std::process::Command;
 use std::time::Duration;
 
 use recording::{RecordedTopic, Recording};
-use services::metrics::ProcessReport;
 use system_tests::*;
 
 /// A watchdog against hangs, not a performance bound.
@@ -19,26 +18,10 @@ const WATCHDOG: Duration = Duration::from_secs(300);
 
 /// The Python that has the reader, or why there is none.
 fn reader_python() -> Result<String, String> {
-    let python = std::env::var("MCAP_PYTHON").unwrap_or_else(|_| "python3".to_owned());
-    let probe = Command::new(&python)
-        .args(["-c", "import mcap, mcap_protobuf"])
-        .output();
-    match probe {
-        Ok(o) if o.status.success() => Ok(python),
-        _ => Err(format!(
-            "{python} cannot import mcap and mcap_protobuf \
-             (python3 -m pip install mcap==1.6.0 mcap-protobuf-support==0.6.0)"
-        )),
-    }
-}
-
-fn counter(dir: &Path, process: &str, name: &str) -> u64 {
-    let report = ProcessReport::read(&dir.join(format!("{process}.json")))
-        .unwrap_or_else(|e| panic!("{process}'s report: {e}"));
-    *report
-        .counters
-        .get(name)
-        .unwrap_or_else(|| panic!("{process} reports no {name}: {:?}", report.counters))
+    python_with(
+        &["mcap", "mcap_protobuf"],
+        "python3 -m pip install mcap==1.6.0 mcap-protobuf-support==0.6.0",
+    )
 }
 
 fn disasm(args: &[&str], dir: &Path, tag: &str) -> String {
@@ -106,13 +89,13 @@ fn an_episode_exported_to_mcap_reads_back_whole_in_robot_time() {
 
     let recording = Recording::open(&rec).unwrap();
     let want = serde_json::json!({
-        "ticks": counter(&reports, "sim", "ticks"),
-        "commands": counter(&reports, "rt_controller", "ticks"),
-        "frames": counter(&reports, "sim", "frames"),
-        "beliefs": counter(&reports, "perception", "beliefs"),
-        "goals": counter(&reports, "rt_controller", "goals"),
-        "results": counter(&reports, "rt_controller", "results"),
-        "plans": counter(&reports, "planner", "steps"),
+        "ticks": counter(&report(&reports, "sim"), "ticks"),
+        "commands": counter(&report(&reports, "rt_controller"), "ticks"),
+        "frames": counter(&report(&reports, "sim"), "frames"),
+        "beliefs": counter(&report(&reports, "perception"), "beliefs"),
+        "goals": counter(&report(&reports, "rt_controller"), "goals"),
+        "results": counter(&report(&reports, "rt_controller"), "results"),
+        "plans": counter(&report(&reports, "planner"), "steps"),
         "truth": recording.count(RecordedTopic::Truth),
     });
     assert!(want["truth"].as_u64() > Some(0), "{want}");
