@@ -18,7 +18,7 @@ use std::process::ExitCode;
 use anyhow::{Context, Result, bail};
 
 use crate::experiments::figure6::{self, FigureConfig};
-use crate::experiments::run_identity::{RunRecord, SweepPoints};
+use crate::experiments::run_identity::{RunIdentity, RunRecord, SweepPoints};
 use crate::experiments::shard::Shard;
 use crate::experiments::trial_row::{TrialRow, TrialsConfig};
 use crate::experiments::trials::{self, TrialsOutcome};
@@ -85,7 +85,7 @@ fn is_figure(dir: &Path) -> Result<bool> {
 /// One part as its directory holds it.
 struct Part {
     dir: PathBuf,
-    record: RunRecord,
+    identity: RunIdentity,
     points: SweepPoints,
     rows: Vec<TrialRow>,
     /// From its `summary.json`, absent for a part that stopped before its end (whose missing
@@ -101,7 +101,7 @@ fn read_part(dir: &Path) -> Result<Part> {
         std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
     let record: RunRecord =
         serde_json::from_str(&text).with_context(|| format!("reading {}", path.display()))?;
-    let Some(points) = record.points.clone() else {
+    let Some(points) = record.points else {
         bail!(
             "{}: holds no sweep points (written before runs kept them), so which trials the \
              whole run has is not known: run the part again",
@@ -136,7 +136,7 @@ fn read_part(dir: &Path) -> Result<Part> {
     };
     Ok(Part {
         dir: dir.to_owned(),
-        record,
+        identity: record.identity,
         points,
         rows,
         wall_s,
@@ -165,9 +165,9 @@ pub fn merge_trials(out: &Path, dirs: &[PathBuf]) -> Result<Merged> {
     let Some(first) = parts.first() else {
         bail!("no parts to merge");
     };
-    let count = first.record.identity.shard.count();
+    let count = first.identity.shard.count();
     for p in &parts[1..] {
-        let (mut a, mut b) = (first.record.identity.clone(), p.record.identity.clone());
+        let (mut a, mut b) = (first.identity.clone(), p.identity.clone());
         a.shard = Shard::WHOLE;
         b.shard = Shard::WHOLE;
         if let Some(diff) = a.difference(&b) {
@@ -184,17 +184,17 @@ pub fn merge_trials(out: &Path, dirs: &[PathBuf]) -> Result<Merged> {
                 first.dir.display()
             );
         }
-        if p.record.identity.shard.count() != count {
+        if p.identity.shard.count() != count {
             bail!(
                 "{} is part {} and {} part {}: parts of one cut of the sweep only",
                 p.dir.display(),
-                p.record.identity.shard,
+                p.identity.shard,
                 first.dir.display(),
-                first.record.identity.shard
+                first.identity.shard
             );
         }
     }
-    let identity = &first.record.identity;
+    let identity = &first.identity;
     let points = &first.points;
     let config = TrialsConfig {
         method: identity.method.clone(),
@@ -219,7 +219,7 @@ pub fn merge_trials(out: &Path, dirs: &[PathBuf]) -> Result<Merged> {
         );
     }
     let record = RunRecord {
-        identity: crate::experiments::run_identity::RunIdentity {
+        identity: RunIdentity {
             shard: Shard::WHOLE,
             ..identity.clone()
         },
@@ -317,11 +317,9 @@ fn union(config: &TrialsConfig, parts: &[Part]) -> Result<Vec<TrialRow>> {
             );
         }
     }
-    let count = parts.first().map_or(1, |p| p.record.identity.shard.count());
-    let given: std::collections::HashSet<usize> = parts
-        .iter()
-        .map(|p| p.record.identity.shard.index())
-        .collect();
+    let count = parts.first().map_or(1, |p| p.identity.shard.count());
+    let given: std::collections::HashSet<usize> =
+        parts.iter().map(|p| p.identity.shard.index()).collect();
     let absent: Vec<String> = (1..=count)
         .filter(|i| !given.contains(i))
         .map(|i| format!("{i}/{count}"))
@@ -402,7 +400,6 @@ pub fn merge_figure(out: &Path, dirs: &[PathBuf]) -> Result<String> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::experiments::run_identity::RunIdentity;
 
     /// A part of a classic sweep at sigma 0 and 5 mm, 4 trials a point from seed 10, cut
     /// in two: written as a run of trials writes it.
